@@ -1,0 +1,174 @@
+"""Dimensionless parameters of the rod model, eq. (const) of the paper.
+
+The paper [FPRT] reduces the epithelial strip to a planar rod whose energy
+depends on three dimensionless material parameters and one load-like
+parameter:
+
+=========  ===========================================  ==================
+symbol     definition (eq. (const))                     admissible range
+=========  ===========================================  ==================
+``eps``    h / ell  (thickness over length)             eps > 0
+``alpha``  alpha1 / (alpha1 + alpha2)                   0 <= alpha <= 1
+``gamma``  (sigma_a + sigma_b) / (ell (alpha1+alpha2))  gamma >= 0
+``sigma``  (sigma_a - sigma_b) / (2 (sigma_a+sigma_b))  -1/2 <= sigma <= 1/2
+=========  ===========================================  ==================
+
+``Params`` holds (eps, alpha, gamma); the imbalance ``sigma`` is the
+continuation parameter and is passed separately everywhere.
+
+References
+----------
+[FPRT] A. Favata, R. Paroni, F. Recrosi, G. Tomassetti, "Competition between
+       epithelial tissue elasticity and surface tension in cancer
+       morphogenesis" (``shared/paper.tex``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Params", "CANONICAL", "check_scalar", "check_array"]
+
+
+def _range_text(lo, hi, lo_open, hi_open):
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    lo_s = "-inf" if lo is None else f"{lo:g}"
+    hi_s = "inf" if hi is None else f"{hi:g}"
+    return f"{left}{lo_s}, {hi_s}{right}"
+
+
+def check_scalar(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
+    """Return ``value`` as a float, or raise ``ValueError`` naming it.
+
+    The message states the parameter, the offending value and the allowed
+    interval, e.g. ``eps = -0.1 is outside the allowed range (0, inf)``.
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a real number") from None
+    ok = math.isfinite(v)
+    if ok and lo is not None:
+        ok = v > lo if lo_open else v >= lo
+    if ok and hi is not None:
+        ok = v < hi if hi_open else v <= hi
+    if not ok:
+        raise ValueError(
+            f"{name} = {value!r} is outside the allowed range "
+            f"{_range_text(lo, hi, lo_open, hi_open)}"
+            + ("" if math.isfinite(v) else " (it must be finite)")
+        )
+    return v
+
+
+def check_array(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
+    """Array version of :func:`check_scalar`; returns a float64 ndarray.
+
+    On failure the message names the first offending element and its index.
+    """
+    a = np.asarray(value, dtype=float)
+    ok = np.isfinite(a)
+    if lo is not None:
+        ok &= (a > lo) if lo_open else (a >= lo)
+    if hi is not None:
+        ok &= (a < hi) if hi_open else (a <= hi)
+    if not ok.all():
+        idx = np.unravel_index(np.argmin(ok), a.shape) if a.ndim else ()
+        bad = a[idx]
+        where = f"[{', '.join(map(str, idx))}]" if a.ndim else ""
+        raise ValueError(
+            f"{name}{where} = {bad!r} is outside the allowed range "
+            f"{_range_text(lo, hi, lo_open, hi_open)}"
+            + ("" if np.isfinite(bad) else " (it must be finite)")
+        )
+    return a
+
+
+@dataclass(frozen=True)
+class Params:
+    """Dimensionless parameters (eps, alpha, gamma) of eq. (const).
+
+    Parameters
+    ----------
+    eps : float
+        Aspect ratio h / ell of the strip, ``eps > 0``.
+    alpha : float
+        Bulk modulus ratio alpha1 / (alpha1 + alpha2), ``0 <= alpha <= 1``.
+    gamma : float
+        Surface-to-bulk ratio (sigma_a + sigma_b) / (ell (alpha1 + alpha2)),
+        ``gamma >= 0``.
+
+    Raises
+    ------
+    ValueError
+        If a value is non-finite or outside its range; the message names the
+        parameter, the value and the allowed range.
+
+    Examples
+    --------
+    >>> Params(0.1, 0.2, 5.0)
+    Params(eps=0.1, alpha=0.2, gamma=5.0)
+    """
+
+    eps: float
+    alpha: float
+    gamma: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "eps", check_scalar("eps", self.eps, lo=0.0, lo_open=True))
+        object.__setattr__(self, "alpha", check_scalar("alpha", self.alpha, lo=0.0, hi=1.0))
+        object.__setattr__(self, "gamma", check_scalar("gamma", self.gamma, lo=0.0))
+
+    @classmethod
+    def from_dimensional(cls, h, ell, alpha1, alpha2, sigma_a, sigma_b):
+        """Build ``Params`` and the imbalance ``sigma`` from dimensional data.
+
+        Exactly eq. (const): ``eps = h/ell``, ``alpha = alpha1/(alpha1+alpha2)``,
+        ``sigma = (sigma_a - sigma_b) / (2 (sigma_a + sigma_b))``,
+        ``gamma = (sigma_a + sigma_b) / (ell (alpha1 + alpha2))``.
+
+        Parameters
+        ----------
+        h, ell : float
+            Thickness and length of the strip (same length unit), both > 0.
+        alpha1, alpha2 : float
+            Bulk moduli (energy per unit area), >= 0 with alpha1 + alpha2 > 0.
+        sigma_a, sigma_b : float
+            Apical and basal surface tensions (energy per unit length, i.e. the
+            bulk moduli times a length), >= 0 with sigma_a + sigma_b > 0.
+
+        Returns
+        -------
+        params : Params
+        sigma : float
+            Apico-basal imbalance, in [-1/2, 1/2].
+        """
+        h = check_scalar("h", h, lo=0.0, lo_open=True)
+        ell = check_scalar("ell", ell, lo=0.0, lo_open=True)
+        alpha1 = check_scalar("alpha1", alpha1, lo=0.0)
+        alpha2 = check_scalar("alpha2", alpha2, lo=0.0)
+        sigma_a = check_scalar("sigma_a", sigma_a, lo=0.0)
+        sigma_b = check_scalar("sigma_b", sigma_b, lo=0.0)
+        if alpha1 + alpha2 <= 0.0:
+            raise ValueError(
+                f"alpha1 + alpha2 = {alpha1 + alpha2!r} is outside the allowed range (0, inf)"
+            )
+        if sigma_a + sigma_b <= 0.0:
+            raise ValueError(
+                f"sigma_a + sigma_b = {sigma_a + sigma_b!r} is outside the allowed range "
+                "(0, inf): the imbalance sigma is undefined without surface tension"
+            )
+        s = sigma_a + sigma_b
+        params = cls(h / ell, alpha1 / (alpha1 + alpha2), s / (ell * (alpha1 + alpha2)))
+        return params, 0.5 * (sigma_a - sigma_b) / s
+
+    def as_tuple(self):
+        """``(eps, alpha, gamma)``."""
+        return (self.eps, self.alpha, self.gamma)
+
+
+#: The paper's worked example (section 4.1): eps = 0.1, alpha = 0.2, gamma = 5.
+CANONICAL = Params(0.1, 0.2, 5.0)
