@@ -1,0 +1,170 @@
+"""Command line interface: ``galerkin-rod``.
+
+Subcommands
+-----------
+``sigma-c``  critical imbalance for dimensionless or dimensional parameters
+``table1``   the paper's Table 1 (eps = 0.1), recomputed, with the printed values
+``paper``    everything the library computes for the paper's canonical case
+
+Bad arguments print one line ``galerkin-rod: error: ...`` and exit with status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from . import analytic
+from .params import CANONICAL, Params
+
+__all__ = ["main", "TABLE1_ALPHA", "TABLE1_GAMMA", "TABLE1_PRINTED"]
+
+#: Rows (alpha) and columns (gamma) of Table 1 of the paper, eps = 0.1.
+TABLE1_ALPHA = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+TABLE1_GAMMA = (0.3, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+#: The values printed in Table 1 -- for comparison only, never used as results.
+TABLE1_PRINTED = np.array([
+    [0.8973, 0.6743, 0.4794, 0.3649, 0.3219, 0.2988, 0.2841, 0.2738],
+    [0.8478, 0.6385, 0.4542, 0.3460, 0.3056, 0.2842, 0.2707, 0.2613],
+    [0.8299, 0.6180, 0.4355, 0.3301, 0.2915, 0.2713, 0.2587, 0.2500],
+    [0.8365, 0.6102, 0.4225, 0.3171, 0.2793, 0.2598, 0.2479, 0.2398],
+    [0.8590, 0.6121, 0.4143, 0.3066, 0.2689, 0.2498, 0.2383, 0.2306],
+    [0.8905, 0.6208, 0.4100, 0.2983, 0.2601, 0.2411, 0.2297, 0.2222],
+])
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are a single line and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"galerkin-rod: error: {message}\n")
+
+
+def table1(eps=0.1):
+    """Recompute Table 1: sigma_c on the (alpha, gamma) grid, shape (6, 8)."""
+    a, g = np.meshgrid(TABLE1_ALPHA, TABLE1_GAMMA, indexing="ij")
+    return analytic.sigma_c(eps, a, g)
+
+
+def _format_table(values, printed=None):
+    lines = ["alpha \\ gamma " + "".join(f"{g:>9g}" for g in TABLE1_GAMMA)]
+    for i, a in enumerate(TABLE1_ALPHA):
+        row = "".join(f"{v:9.4f}" for v in values[i])
+        lines.append(f"{a:13.1f} " + row)
+    if printed is not None:
+        same = np.round(values, 4) == printed
+        lines.append(f"cells equal to the printed Table 1 after rounding to 4 decimals: "
+                     f"{int(same.sum())}/{same.size}")
+        lines.append("cells with sigma_c > 1/2 are the paper's grey (non-admissible) cells: "
+                     f"{int((values > 0.5).sum())}")
+    return "\n".join(lines)
+
+
+def _params_from_args(args):
+    dim = [args.h, args.ell, args.alpha1, args.alpha2, args.sigma_a, args.sigma_b]
+    if any(v is not None for v in dim):
+        if any(v is None for v in dim):
+            raise ValueError("dimensional input needs all of --h --ell --alpha1 --alpha2 "
+                             "--sigma-a --sigma-b")
+        return Params.from_dimensional(*dim)
+    return Params(args.eps, args.alpha, args.gamma), None
+
+
+def _cmd_sigma_c(args, out):
+    params, sigma = _params_from_args(args)
+    cm = analytic.critical_mode(params)
+    print(f"eps = {params.eps:.10g}, alpha = {params.alpha:.10g}, gamma = {params.gamma:.10g}", file=out)
+    print(f"mu0     = {cm.mu0:.15g}", file=out)
+    print(f"sigma_c = {cm.sigma_c:.15g}", file=out)
+    print(f"kappa   = {cm.kappa:.15g}", file=out)
+    if sigma is not None:
+        side = "above" if abs(sigma) > cm.sigma_c else "below"
+        print(f"sigma   = {sigma:.15g} (from the tensions, eq. (const)): |sigma| is {side} sigma_c",
+              file=out)
+    return 0
+
+
+def _cmd_table1(args, out):
+    values = table1()
+    print("Table 1: sigma_c for eps = 0.1 (recomputed from eqs. (mu0), (CC), (sigmac))", file=out)
+    print(_format_table(values, TABLE1_PRINTED), file=out)
+    return 0
+
+
+def _section(title, out):
+    print(f"\n== {title} ==", file=out)
+
+
+def _cmd_paper(args, out):
+    p = CANONICAL
+    print("galerkin_rod: the paper's canonical case (section 4.1)", file=out)
+    print(f"eps = {p.eps}, alpha = {p.alpha}, gamma = {p.gamma}", file=out)
+
+    _section("Straight state (eqs. (mu0), (approx_mu0))", out)
+    m = float(analytic.mu0(*p.as_tuple()))
+    ma = float(analytic.mu0_approx(*p.as_tuple()))
+    print(f"mu0 = {m:.15g}; cube-root approximation {ma:.6g} (relative error {abs(ma - m) / m:.2e})",
+          file=out)
+
+    _section("Stiffnesses and critical imbalance (eqs. (CC), (sigmac), (K))", out)
+    cm = analytic.critical_mode(p)
+    print(f"C11 = {cm.C11:.10g}, C13 = {cm.C13:.10g}, C22 = {cm.C22:.10g}, C33 = {cm.C33:.10g}",
+          file=out)
+    print(f"sigma_c = {cm.sigma_c:.15g}, kappa = {cm.kappa:.15g}", file=out)
+    print("critical values of the straight state (eqs. (omega), (secsol)):", file=out)
+    for v in analytic.critical_values(p, 4):
+        print(f"  sigma = {v.sigma:.12g}  omega = {v.omega:.10g}  ({v.family}, k = {v.k})", file=out)
+
+    _section("Table 1", out)
+    print(_format_table(table1(), TABLE1_PRINTED), file=out)
+
+    _section("Kras softening (section 5)", out)
+    k = analytic.kras_softening(healthy=p)
+    print(f"sigma_h = {k.sigma_h:.4f}, sigma_t = {k.sigma_t:.4f} (paper: 0.25 and 0)", file=out)
+    print(f"softening ratio chi^3 (sa+sb)^h/(sa+sb)^t = {k.ratio_paper_formula:.4f} "
+          f"(paper prints {k.ratio_printed})", file=out)
+    print(f"same ratio with the exact quartic for mu0 at the canonical healthy tissue: "
+          f"{k.ratio_exact:.4f} (gamma^t/gamma^h = {k.gamma_ratio_exact:.4f}, chi^3 = {k.chi**3:.4f})",
+          file=out)
+    return 0
+
+
+def _add_param_args(sp):
+    g = sp.add_argument_group("dimensionless parameters (eq. (const))")
+    g.add_argument("--eps", type=float, default=CANONICAL.eps, help="h / ell (default 0.1)")
+    g.add_argument("--alpha", type=float, default=CANONICAL.alpha, help="alpha1/(alpha1+alpha2) (default 0.2)")
+    g.add_argument("--gamma", type=float, default=CANONICAL.gamma, help="surface/bulk ratio (default 5)")
+    d = sp.add_argument_group("dimensional parameters (all six, instead of the above)")
+    for name in ("h", "ell", "alpha1", "alpha2", "sigma-a", "sigma-b"):
+        d.add_argument(f"--{name}", type=float, default=None)
+
+
+def build_parser():
+    parser = _Parser(prog="galerkin-rod", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    sub.required = True
+    sp = sub.add_parser("sigma-c", help="critical imbalance sigma_c for given parameters")
+    _add_param_args(sp)
+    sp.set_defaults(func=_cmd_sigma_c)
+    sp = sub.add_parser("table1", help="recompute the paper's Table 1")
+    sp.set_defaults(func=_cmd_table1)
+    sp = sub.add_parser("paper", help="run everything on the canonical case and print a summary")
+    sp.set_defaults(func=_cmd_paper)
+    return parser
+
+
+def main(argv=None, out=None):
+    """Entry point of the ``galerkin-rod`` console script; returns the exit status."""
+    out = sys.stdout if out is None else out
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args, out)
+    except ValueError as exc:
+        print(f"galerkin-rod: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
