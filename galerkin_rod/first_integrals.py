@@ -1,0 +1,543 @@
+"""Equilibria from the first integrals (M) and (C): an independent route.
+
+Section 2.5 of the paper notes that the Euler-Lagrange system (eq:2) is
+autonomous and has two first integrals,
+
+    d_3 w(mu, mu', theta') = M                                  (eq. (M))
+    w - mu' d_2 w - M theta' = C                                (eq. (C))
+
+so that an equilibrium is a closed orbit of a one-degree-of-freedom system in
+the phase plane (mu, p = mu').  This module turns that remark into a solver
+that shares nothing with the modal Galerkin discretisation except the energy
+density (:mod:`galerkin_rod.energy`):
+
+* the orbit is parametrised by an angle, ``mu = mbar - Delta cos(phi)``
+  between the turning points ``mu_min = mbar - Delta`` and
+  ``mu_max = mbar + Delta``; on it ``p = v(phi) sin(phi)`` with ``v > 0``
+  smooth and periodic, found pointwise from (C) with ``q = theta'`` from (M);
+* then ``dx/dphi = Delta / v(phi)`` is smooth and periodic, so the period
+  ``T``, the rotation ``theta(1) = oint q dx`` and the amplitude eta are
+  trapezoidal sums in phi that converge spectrally -- no endpoint
+  singularities remain;
+* an equilibrium with the paper's boundary conditions is an orbit of period
+  ``T = 1`` through ``mu0`` with ``oint q dx = 0``; together with the
+  prescribed amplitude eta that is four equations for
+  ``(mu_min, mu_max, M, sigma)``, solved by Newton's method.
+
+Where the Legendre matrix of w in (mu', theta') becomes singular on the orbit
+(``dC/dp = -p det L / w_qq = 0``), the level set of (C) folds and the smooth
+orbit ceases to exist: this is the ``ellipticity`` limit of the branch.  The
+test functions of the ``crease`` and ``ellipticity`` events are minima over
+the orbit, evaluated here by the same spectral parametrisation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from .analytic import critical_mode
+from .energy import EnergyDensity
+from .params import Params, check_scalar
+
+__all__ = ["Orbit", "FirstIntegralRod", "FirstIntegralError"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+class FirstIntegralError(RuntimeError):
+    """The first-integral solver could not produce a converged orbit."""
+
+
+@dataclass
+class Orbit:
+    """A closed orbit of (M), (C) and the equilibrium it represents.
+
+    Attributes
+    ----------
+    mu_min, mu_max, M, sigma, C : float
+        Turning points, first integrals and imbalance.
+    phi, mu, p, q : ndarray
+        Nodes in the orbit angle and the fields there (``p = mu'``,
+        ``q = theta'``).
+    dxdphi : ndarray
+        ``Delta / v``; ``x`` advances by ``dxdphi * dphi``.
+    period, rotation : float
+        ``T = oint dx`` and ``oint theta' dx`` (1 and 0 at an equilibrium).
+    eta : float
+        Lyapunov-Schmidt amplitude ``<u, u_c> / <u_c, u_c>``.
+    crease_margin : float
+        ``min over the orbit of 1 - (eps/2) mu^2 |theta'|`` (0 at a crease).
+    legendre_margin : float
+        ``min over the orbit of det L / (w_pp w_qq)`` (0 where ellipticity fails).
+    """
+
+    mu_min: float
+    mu_max: float
+    M: float
+    sigma: float
+    C: float
+    phi: np.ndarray
+    mu: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+    dxdphi: np.ndarray
+    period: float
+    rotation: float
+    eta: float = math.nan
+    crease_margin: float = math.nan
+    legendre_margin: float = math.nan
+    extra: dict = field(default_factory=dict, repr=False)
+
+
+class FirstIntegralRod:
+    """Equilibria of the rod from the first integrals (M) and (C).
+
+    Parameters
+    ----------
+    params : Params
+    surface : {"truncated", "exact"}
+    n_nodes : int
+        Nodes of the trapezoidal rule in the orbit angle (even).  The error
+        decays exponentially while the branch is far from the ellipticity
+        limit; use :meth:`converged` to check.
+
+    Notes
+    -----
+    Only the energy density is shared with the Galerkin route, through
+    :class:`galerkin_rod.energy.EnergyDensity`.
+    """
+
+    def __init__(self, params, surface="truncated", n_nodes=256):
+        if not isinstance(params, Params):
+            raise TypeError("params must be a galerkin_rod.Params")
+        n = int(check_scalar("n_nodes", n_nodes, lo=8))
+        if n % 2:
+            raise ValueError(f"n_nodes = {n} must be even")
+        self.params = params
+        self.surface = surface
+        self.w = EnergyDensity(params, surface)
+        self.n_nodes = n
+        self.mode = critical_mode(params)
+        self.mu0 = self.mode.mu0
+        self._v_last = None
+        self._delta_last = None
+
+    # -- pointwise pieces ------------------------------------------------------
+    def _q_of(self, mu, p, M, sigma, q=None):
+        """theta' from eq. (M): solve d_3 w(mu, p, q) = M by Newton in q."""
+        w = self.w
+        q = np.zeros(np.broadcast(mu, p).shape) if q is None else q
+        for _ in range(50):
+            r = w.partial(mu, p, q, sigma, (2,)) - M
+            dq = r / w.partial(mu, p, q, sigma, (2, 2))
+            q = q - dq
+            if np.all(np.abs(dq) <= 1e-15 * (1.0 + np.abs(q))):
+                break
+        return q
+
+    def _H(self, mu, p, q, M, sigma):
+        """Left-hand side of eq. (C): ``w - p d_2 w - M q``."""
+        w = self.w
+        return w(mu, p, q, sigma) - p * w.partial(mu, p, q, sigma, (1,)) - M * q
+
+    def turning_value(self, mu, M, sigma):
+        """``C`` at a turning point ``(mu, p = 0)``."""
+        q = self._q_of(mu, 0.0, M, sigma)
+        return self._H(mu, 0.0, q, M, sigma)
+
+    # -- the orbit ---------------------------------------------------------------
+    def orbit(self, mu_min, mu_max, M, sigma, v_guess=None):
+        """Evaluate the orbit through the turning points for given M and sigma.
+
+        Raises
+        ------
+        FirstIntegralError
+            If the level set of (C) has no smooth branch between the turning
+            points (e.g. past the ellipticity limit).
+        """
+        n = self.n_nodes
+        phi = _TWO_PI * (np.arange(n) + 0.5) / n
+        mbar, delta = 0.5 * (mu_min + mu_max), 0.5 * (mu_max - mu_min)
+        if not delta > 0:
+            raise FirstIntegralError(f"mu_max - mu_min = {2 * delta!r} must be > 0")
+        mu = mbar - delta * np.cos(phi)
+        s = np.sin(phi)
+        C = self.turning_value(mu_min, M, sigma)
+        w = self.w
+        # initial v: from the linearisation, p^2 ~ -2 (d C/d mu)(mu - mu_min) / (d C / d(p^2))
+        if v_guess is None:
+            v_guess = self._v_last if self._v_last is not None else np.full(n, delta * _TWO_PI)
+        v = np.array(v_guess, dtype=float) * (delta / self._delta_last if self._v_last is not None and v_guess is self._v_last else 1.0)
+        q = None
+        ok = False
+        prev = np.inf
+        for it in range(60):
+            p = v * s
+            q = self._q_of(mu, p, M, sigma, q)
+            F = (self._H(mu, p, q, M, sigma) - C) / (s * s)
+            L = w.legendre(mu, p, q, sigma)
+            det = L[0, 0] * L[1, 1] - L[0, 1] ** 2
+            dF = -v * det / L[1, 1]
+            if np.any(~np.isfinite(dF)) or np.any(dF == 0):
+                break
+            dv = F / dF
+            # damped step keeping v positive
+            lim = np.where(dv > 0, 0.5 * v, np.inf)
+            dv = np.clip(dv, -np.inf, lim)
+            v = v - dv
+            step = float(np.max(np.abs(dv) / np.abs(v)))
+            # converged, or stagnating at the rounding level of C - H
+            at_rounding = np.all(np.abs(F) * s * s <= 64 * np.finfo(float).eps * (1.0 + abs(C)))
+            if step <= 1e-14 or (it > 3 and at_rounding and step > 0.3 * prev):
+                ok = True
+                break
+            prev = step
+        if not ok or np.any(v <= 0) or np.any(~np.isfinite(v)):
+            raise FirstIntegralError(
+                "no smooth branch of the level set (C) between the turning points "
+                f"(mu_min={mu_min:.12g}, mu_max={mu_max:.12g}, M={M:.12g}, sigma={sigma:.12g})")
+        self._v_last, self._delta_last = v, delta
+        p = v * s
+        q = self._q_of(mu, p, M, sigma, q)
+        dxdphi = delta / v
+        dphi = _TWO_PI / n
+        period = float(np.sum(dxdphi) * dphi)
+        rotation = float(np.sum(q * dxdphi) * dphi)
+        L = w.legendre(mu, p, q, sigma)
+        det = L[0, 0] * L[1, 1] - L[0, 1] ** 2
+        e = self.params.eps
+        orb = Orbit(mu_min, mu_max, M, sigma, float(C), phi, mu, p, q, dxdphi, period, rotation)
+        orb.extra["v"] = v
+        orb.crease_margin = self._orbit_min(orb, self._crease_fn)
+        orb.legendre_margin = self._orbit_min(orb, self._legendre_fn)
+        return orb
+
+    # -- event test functions on the orbit ---------------------------------------
+    def _crease_fn(self, mu, p, q, sigma):
+        return 1.0 - 0.5 * self.params.eps * mu**2 * np.abs(q)
+
+    def _legendre_fn(self, mu, p, q, sigma):
+        L = self.w.legendre(mu, p, q, sigma)
+        return (L[0, 0] * L[1, 1] - L[0, 1] ** 2) / (L[0, 0] * L[1, 1])
+
+    def fields_at(self, orb, phi):
+        """(mu, p, q) at arbitrary orbit angles, by trigonometric interpolation of v."""
+        phi = np.asarray(phi, dtype=float)
+        v = _trig_interp(orb.extra["v"], phi)
+        mbar, delta = 0.5 * (orb.mu_min + orb.mu_max), 0.5 * (orb.mu_max - orb.mu_min)
+        mu = mbar - delta * np.cos(phi)
+        p = v * np.sin(phi)
+        q = self._q_of(mu, p, orb.M, orb.sigma)
+        return mu, p, q
+
+    def _orbit_min(self, orb, fn):
+        """Minimum over the continuous orbit of fn(mu, p, q): node minimum, then Brent."""
+        vals = fn(orb.mu, orb.p, orb.q, orb.sigma)
+        j = int(np.argmin(vals))
+        dphi = _TWO_PI / self.n_nodes
+        f = lambda t: float(fn(*self.fields_at(orb, t), orb.sigma))
+        res = minimize_scalar(f, bounds=(orb.phi[j] - dphi, orb.phi[j] + dphi), method="bounded",
+                              options={"xatol": 1e-12})
+        return float(min(res.fun, vals[j]))
+
+    def profile(self, orb):
+        """x, xi = mu - mu0 and theta on the orbit nodes, x measured from mu = mu0, p > 0.
+
+        Returns ``x`` (in [0, T)), ``xi``, ``theta`` and the node order, all
+        sorted by x.
+        """
+        n = self.n_nodes
+        dphi = _TWO_PI / n
+        # x(phi) and theta(phi) by spectral integration of periodic integrands
+        x_nodes = _spectral_cumint(orb.dxdphi, dphi)
+        th_nodes = _spectral_cumint(orb.q * orb.dxdphi, dphi)
+        mbar, delta = 0.5 * (orb.mu_min + orb.mu_max), 0.5 * (orb.mu_max - orb.mu_min)
+        c = (mbar - self.mu0) / delta
+        if not -1.0 < c < 1.0:
+            raise FirstIntegralError(f"the orbit does not pass through mu0 = {self.mu0!r}")
+        phi0 = math.acos(c)  # mu(phi0) = mu0 with p > 0 (phi0 in (0, pi))
+        x0 = _spectral_eval(x_nodes, orb.dxdphi, dphi, phi0)
+        th0 = _spectral_eval(th_nodes, orb.q * orb.dxdphi, dphi, phi0)
+        x = np.mod(x_nodes - x0, orb.period)
+        theta = th_nodes - th0
+        return x, orb.mu - self.mu0, theta
+
+    def amplitude(self, orb):
+        """eta = <u, u_c> / <u_c, u_c>, by the trapezoidal rule in phi."""
+        x, xi, theta = self.profile(orb)
+        k = _TWO_PI
+        integrand = xi * np.sin(k * x) + theta * self.mode.kappa * (1.0 - np.cos(k * x))
+        return float(np.sum(integrand * orb.dxdphi) * (_TWO_PI / self.n_nodes) / self.mode.norm2)
+
+    # -- equilibria --------------------------------------------------------------
+    def center(self, M, sigma, near):
+        """Centre of the orbits: ``d_1 w(mu, 0, q(mu, 0)) = 0`` (dC/dmu at p = 0)."""
+        f = lambda m: float(self.w.partial(m, 0.0, self._q_of(m, 0.0, M, sigma), sigma, (0,)))
+        lo, hi = near * 0.9, near * 1.1
+        for _ in range(40):
+            if f(lo) * f(hi) < 0:
+                return brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
+            lo, hi = 1.0 + (lo - 1.0) * 0.5, hi * 1.3
+        raise FirstIntegralError(f"no orbit centre near mu = {near!r} for M = {M!r}, sigma = {sigma!r}")
+
+    def partner(self, mu_min, M, sigma):
+        """The turning point ``mu_max > mu_min`` on the same level set of (C)."""
+        mc = self.center(M, sigma, self.mu0)
+        if not mu_min < mc:
+            raise FirstIntegralError(f"mu_min = {mu_min!r} is not below the orbit centre {mc!r}")
+        C = self.turning_value(mu_min, M, sigma)
+        f = lambda m: float(self.turning_value(m, M, sigma) - C)
+        d = mc - mu_min
+        hi = mc + d
+        for _ in range(60):
+            if f(hi) * f(mc) < 0:
+                return brentq(f, mc, hi, xtol=1e-15, rtol=1e-15)
+            hi = mc + 1.5 * (hi - mc)
+        raise FirstIntegralError(f"the level set (C) through mu_min = {mu_min!r} does not close")
+
+    def _residual(self, z, eta):
+        mu_min, M, sigma = z
+        mu_max = self.partner(mu_min, M, sigma)
+        orb = self.orbit(mu_min, mu_max, M, sigma)
+        orb.eta = self.amplitude(orb)
+        r = np.array([orb.period - 1.0, orb.rotation, orb.eta - eta])
+        return r, orb
+
+    def solve(self, eta, guess, tol=1e-11, max_iter=30):
+        """Equilibrium of amplitude ``eta`` by Newton on (mu_min, M, sigma).
+
+        The second turning point follows from (C); the three equations are
+        ``T = 1``, ``oint theta' dx = 0`` and ``eta(orbit) = eta``.
+
+        Parameters
+        ----------
+        eta : float
+            Target amplitude; the Z2 symmetry maps eta to -eta, and this
+            solver parametrises the branch with eta > 0.
+        guess : sequence of 3 floats
+            ``(mu_min, M, sigma)``, e.g. from :meth:`guess_from_fields` or
+            :meth:`guess_small_amplitude`.
+
+        Returns
+        -------
+        Orbit
+            Converged orbit (``period = 1``, ``rotation = 0``).
+
+        Raises
+        ------
+        FirstIntegralError
+            When Newton does not converge; no unconverged orbit is returned.
+        """
+        z = np.array(guess, dtype=float)
+        dz = np.full(3, np.inf)
+        r = np.full(3, np.inf)
+        prev = np.inf
+        for it in range(max_iter):
+            r, orb = self._residual(z, eta)
+            J = np.empty((3, 3))
+            for j in range(3):
+                h = 1e-6 * max(abs(z[j]), 1e-3)
+                zp = z.copy()
+                zp[j] += h
+                J[:, j] = (self._residual(zp, eta)[0] - r) / h
+            dz = np.linalg.solve(J, -r)
+            z = z + dz
+            step = float(np.max(np.abs(dz) / np.maximum(np.abs(z), 1e-3)))
+            # converged, or stagnating at the noise floor of the orbit quadratures
+            if step < tol or (step < 1e-8 and step > 0.3 * prev):
+                r, orb = self._residual(z, eta)
+                if np.max(np.abs(r)) < 1e-9:
+                    orb.extra["iterations"] = it + 1
+                    orb.extra["residual"] = r
+                    orb.extra["last_step"] = step
+                    return orb
+            prev = step
+        raise FirstIntegralError(f"Newton on the first integrals did not converge at eta = {eta!r} "
+                                 f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")
+
+    def guess_small_amplitude(self, eta, beta2=0.0):
+        """Guess ``(mu_min, M, sigma)`` from the critical mode: xi ~ eta sin 2 pi x."""
+        sigma = self.mode.sigma_c + 0.5 * beta2 * eta**2
+        M = float(self.w.partial(self.mu0, 0.0, 0.0, sigma, (2,)))
+        return (self.mu0 - abs(eta), M, sigma)
+
+    def walk(self, etas, guess=None):
+        """Solve at an increasing sequence of amplitudes, each from the previous one.
+
+        Starts from the small-amplitude guess at ``etas[0]`` unless ``guess``
+        is given; returns the list of orbits.
+        """
+        out = []
+        g = self.guess_small_amplitude(etas[0]) if guess is None else guess
+        for eta in etas:
+            orb = self.solve(float(eta), g)
+            g = (orb.mu_min, orb.M, orb.sigma)
+            out.append(orb)
+        return out
+
+    def guess_from_fields(self, mu, p, q, sigma):
+        """Newton guess ``(mu_min, mu_max, M, sigma)`` from sampled fields of an equilibrium."""
+        M = float(np.mean(self.w.partial(mu, p, q, sigma, (2,))))
+        return (float(np.min(mu)), M, float(sigma))
+
+    def converged(self, eta, guess, factor=2):
+        """Solve at ``n_nodes`` and ``factor * n_nodes``; return both sigmas and their gap."""
+        a = self.solve(eta, guess)
+        fine = FirstIntegralRod(self.params, self.surface, self.n_nodes * factor)
+        b = fine.solve(eta, (a.mu_min, a.M, a.sigma))
+        return a, b, abs(a.sigma - b.sigma)
+
+
+def _spectral_cumint(f, dphi):
+    """Cumulative integral of periodic samples f (mean part linear, rest by FFT)."""
+    n = f.size
+    F = np.fft.rfft(f)
+    mean = F[0].real / n
+    k = np.arange(F.size)
+    G = np.zeros_like(F)
+    G[1:] = F[1:] / (1j * k[1:] * (_TWO_PI / (n * dphi)))
+    if n % 2 == 0:
+        G[-1] = 0.0
+    periodic = np.fft.irfft(G, n)
+    phi = dphi * (np.arange(n) + 0.5)
+    return mean * phi + periodic
+
+
+def _spectral_eval(cum_nodes, f, dphi, phi0):
+    """Value at phi0 of the cumulative integral represented by _spectral_cumint."""
+    n = f.size
+    F = np.fft.rfft(f)
+    mean = F[0].real / n
+    k = np.arange(F.size)
+    G = np.zeros_like(F)
+    G[1:] = F[1:] / (1j * k[1:] * (_TWO_PI / (n * dphi)))
+    if n % 2 == 0:
+        G[-1] = 0.0
+    # the samples sit at phi_j = (j + 1/2) dphi: shift the phase accordingly
+    t = phi0 - 0.5 * dphi
+    coef = G / n
+    coef[1:] *= 2.0
+    if n % 2 == 0:
+        coef[-1] /= 2.0
+    val = np.real(np.sum(coef * np.exp(1j * k * t * (_TWO_PI / (n * dphi)))))
+    return mean * phi0 + val
+
+
+def _trig_interp(samples, phi):
+    """Trigonometric interpolant of periodic samples at (j + 1/2) 2 pi / n, evaluated at phi."""
+    n = samples.size
+    F = np.fft.rfft(samples) / n
+    k = np.arange(F.size)
+    w = np.full(F.size, 2.0)
+    w[0] = 1.0
+    if n % 2 == 0:
+        w[-1] = 1.0
+    t = np.asarray(phi)[..., None] - np.pi / n
+    return np.real(np.sum(w * F * np.exp(1j * k * t), axis=-1))
+
+
+@dataclass(frozen=True)
+class ContinuumEvent:
+    """An event located on the continuum branch by the first-integral route.
+
+    ``error`` is an estimate of the error in ``eta`` (difference between two
+    node counts, plus the bracketing width).
+    """
+
+    kind: str
+    eta: float
+    sigma: float
+    error: float
+    message: str
+
+
+def _locate_crease(rod, eta_lo, eta_hi, guess, xtol):
+    cache = {}
+
+    def margin(eta):
+        nonlocal guess
+        orb = rod.solve(eta, guess)
+        guess = (orb.mu_min, orb.M, orb.sigma)
+        cache[eta] = orb
+        return orb.crease_margin
+
+    eta = brentq(margin, eta_lo, eta_hi, xtol=xtol, rtol=1e-15)
+    orb = cache.get(eta) or rod.solve(eta, guess)
+    return eta, orb
+
+
+def locate_crease(params, eta_lo, eta_hi, guess=None, n_nodes=(256, 512), xtol=1e-12):
+    """Continuum location of the first crease (a face fibre reaches zero length).
+
+    The test function is ``min over the orbit of 1 - (eps/2) mu^2 |theta'|``
+    (``det F`` on the apical or basal face, section 2.1).  It is located by
+    Brent's method in eta at two node counts; their difference is the error
+    estimate.
+    """
+    out = []
+    for n in n_nodes:
+        rod = FirstIntegralRod(params, n_nodes=n)
+        if guess is None:
+            o = rod.walk(np.linspace(0.03, eta_lo, max(2, int((eta_lo - 0.03) / 0.01) + 2)))[-1]
+            g = (o.mu_min, o.M, o.sigma)
+        else:
+            g = guess
+        out.append(_locate_crease(rod, eta_lo, eta_hi, g, xtol))
+    (e1, _), (e2, orb) = out
+    return ContinuumEvent("crease", e2, orb.sigma, abs(e2 - e1) + xtol,
+                          "a face fibre reaches zero length (det F = 0)")
+
+
+def locate_ellipticity_limit(params, eta_lo, eta_hi, guess=None, n_nodes=(512, 1024), xtol=1e-9):
+    """Continuum end of the smooth branch, where the Legendre matrix becomes singular.
+
+    Smooth orbits exist for eta below the limit and not above it; the
+    normalised Legendre margin ``m(eta) = min det L / (w_pp w_qq)`` vanishes
+    like ``sqrt(eta_e - eta)`` there.  The limit is found by bisection on
+    existence and refined by extrapolating ``m^2`` (linear and quadratic fits
+    through the last solvable points; their difference enters the error).
+    """
+    results = []
+    for n in n_nodes:
+        rod = FirstIntegralRod(params, n_nodes=n)
+        if guess is None:
+            orb = rod.walk(np.linspace(0.03, eta_lo, max(2, int((eta_lo - 0.03) / 0.01) + 2)))[-1]
+        else:
+            orb = rod.solve(eta_lo, guess)
+        lo, hi = eta_lo, eta_hi
+        pts = [(lo, orb.crease_margin, orb.legendre_margin, orb.sigma)]
+        best = orb
+        while hi - lo > xtol:
+            mid = 0.5 * (lo + hi)
+            try:
+                o = rod.solve(mid, (best.mu_min, best.M, best.sigma))
+                ok = o.legendre_margin > 0
+            except FirstIntegralError:
+                ok = False
+            if ok:
+                lo, best = mid, o
+                pts.append((mid, o.crease_margin, o.legendre_margin, o.sigma))
+            else:
+                hi = mid
+        pts.sort()
+        e = np.array([p[0] for p in pts[-6:]])
+        m2 = np.array([p[2] for p in pts[-6:]]) ** 2
+        s = np.array([p[3] for p in pts[-6:]])
+        c = e[-1]  # centre the abscissae: the fits are then well conditioned
+        lin = np.polyfit(e[-3:] - c, m2[-3:], 1)
+        quad = np.polyfit(e - c, m2, 2) if e.size >= 4 else lin
+        r_lin = -lin[1] / lin[0]
+        roots = np.roots(quad)
+        roots = roots[np.isreal(roots)].real
+        r_quad = roots[np.argmin(np.abs(roots - r_lin))] if roots.size else r_lin
+        eta_e = c + 0.5 * (r_lin + r_quad)
+        sig = np.polyval(np.polyfit(e - c, s, min(2, e.size - 1)), eta_e - c)
+        results.append((eta_e, sig, abs(r_lin - r_quad) + (hi - lo), lo, best))
+    (e1, s1, err1, *_), (e2, s2, err2, lo, best) = results
+    return ContinuumEvent(
+        "ellipticity", e2, float(s2), abs(e2 - e1) + err2,
+        f"the Legendre matrix of w in (mu', theta') becomes singular; last smooth orbit at "
+        f"eta = {lo:.10f} (sigma = {best.sigma:.10f}, margin {best.legendre_margin:.2e})")
