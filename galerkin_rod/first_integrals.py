@@ -276,11 +276,12 @@ class FirstIntegralRod:
     def center(self, M, sigma, near):
         """Centre of the orbits: ``d_1 w(mu, 0, q(mu, 0)) = 0`` (dC/dmu at p = 0)."""
         f = lambda m: float(self.w.partial(m, 0.0, self._q_of(m, 0.0, M, sigma), sigma, (0,)))
-        lo, hi = near * 0.9, near * 1.1
+        d = 1e-3 * near
         for _ in range(40):
+            lo, hi = max(near - d, 1.0 + 0.5 * (near - 1.0)), near + d
             if f(lo) * f(hi) < 0:
                 return brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
-            lo, hi = 1.0 + (lo - 1.0) * 0.5, hi * 1.3
+            d *= 2.0
         raise FirstIntegralError(f"no orbit centre near mu = {near!r} for M = {M!r}, sigma = {sigma!r}")
 
     def partner(self, mu_min, M, sigma):
