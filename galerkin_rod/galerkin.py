@@ -1,0 +1,534 @@
+"""Spectral Galerkin discretisation of the rod energy E(u, sigma).
+
+The unknown is ``u = (xi, theta)`` with ``mu = mu0 + xi`` (section 2.7),
+both fields vanishing at x = 0 and x = 1, and
+
+    E(a, sigma) = int_0^1 w(mu0 + xi, xi', theta'; sigma) dx      (eq. (wtot))
+
+evaluated through :class:`galerkin_rod.energy.EnergyDensity` only.  Each
+field is expanded in :class:`~galerkin_rod.basis.FourierDirichletBasis`
+(``2 N`` coefficients), and the coefficient vector is
+``a = [xi coefficients (2N), theta coefficients (2N)]``.
+
+With ``z = (xi, xi', theta') = (B_0 a, B_1 a, B_2 a)`` on the quadrature grid
+(weights ``W``), the gradient and Hessian are exact derivatives of the
+discrete energy:
+
+    grad  = sum_i B_i^T W dw_i,      hess = sum_ij B_i^T W diag(d2w_ij) B_j,
+
+with ``dw_i``, ``d2w_ij`` the partials of w (slots mu, p, q).  Two
+equivalent implementations ("transforms") are provided: dense basis matrices
+(fast for small N) and FFTs of the weight functions combined with the
+Toeplitz-plus-Hankel structure of trigonometric products (O(N^2 + M log M),
+fast for large N).  ``benchmarks/bench_transforms.py`` measures the
+crossover that ``transform="auto"`` uses.
+
+The straight state ``a = 0`` gives the pencil ``hessian(0, sigma) = H0 +
+sigma H1`` whose singular points are the critical imbalances of section 3:
+:meth:`GalerkinRod.sigma_c` (eq. (sigmac)) and :meth:`GalerkinRod.spectrum`
+(eqs. (omega) and (secsol)).  See ``docs/galerkin.md``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+from .analytic import mu0 as _mu0
+from .basis import FourierDirichletBasis, LegendreDirichletBasis
+from .energy import EnergyDensity
+from .params import Params, check_array, check_scalar
+
+__all__ = [
+    "GalerkinRod",
+    "RodFields",
+    "PencilSpectrum",
+    "straight_pencil",
+    "pencil_spectrum",
+    "DEFAULT_N_MODES",
+    "FFT_CROSSOVER_N",
+    "TRANSFORMS",
+]
+
+#: Default number of Fourier modes per field.  The straight-state quantities
+#: of issue 3 (sigma_c, u_c, the pitchfork coefficients) are exact for any
+#: ``n_modes >= 2``; 16 resolves the primary branch well into the
+#: nonlinear regime (validation/convergence_modes.py, docs/galerkin.md).
+DEFAULT_N_MODES = 16
+#: ``transform="auto"`` uses the FFT route for ``n_modes >= FFT_CROSSOVER_N``
+#: (measured by benchmarks/bench_transforms.py; see docs/galerkin.md).
+FFT_CROSSOVER_N = 48
+TRANSFORMS = ("auto", "dense", "fft")
+
+# slots of w: 0 = mu, 1 = p = mu', 2 = q = theta'
+_PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
+
+
+class RodFields(NamedTuple):
+    """Fields of a state on points ``x``: ``mu = mu0 + xi``, ``theta`` and derivatives."""
+
+    x: np.ndarray
+    mu: np.ndarray
+    mu_x: np.ndarray
+    theta: np.ndarray
+    theta_x: np.ndarray
+
+
+class _DenseOperators:
+    """Basis matrices on a quadrature rule for the fields ``(xi, xi', theta')``.
+
+    Works for any basis with ``quadrature()``, ``vandermonde(x, deriv)`` and
+    ``dim``; the unknown is ``[xi coefficients, theta coefficients]``.
+    """
+
+    def __init__(self, basis):
+        x, w = basis.quadrature()
+        self.w = w
+        self.V = basis.vandermonde(x, 0)
+        self.D = basis.vandermonde(x, 1)
+        n, M = basis.dim, len(x)
+        self.n, self.M = n, M
+        B = np.zeros((3, M, 2 * n))
+        B[0, :, :n], B[1, :, :n], B[2, :, n:] = self.V, self.D, self.D
+        self.B = B.reshape(3 * M, 2 * n)
+        self._Y = np.concatenate([self.V, self.D], axis=0)
+
+    def fields(self, a):
+        """``(xi, xi', theta')`` at the nodes, shape ``(3, M)``."""
+        return (self.B @ a).reshape(3, self.M)
+
+    def load(self, r):
+        """``sum_i B_i^T W r_i`` for ``r`` of shape ``(3, M)``."""
+        return self.B.T @ (r * self.w).ravel()
+
+    def bilinear(self, d):
+        """``sum_ij B_i^T W diag(d_ij) B_j`` from the six unique ``d`` rows
+        ordered as ``_PAIRS`` (shape ``(6, M)``)."""
+        d = d * self.w
+        V, D, n = self.V, self.D, self.n
+        d00, d01, d11, d02, d12, d22 = (r[:, None] for r in d)
+        left = np.concatenate([np.concatenate([d00 * V + d01 * D, d02 * D], axis=1),
+                               np.concatenate([d01 * V + d11 * D, d12 * D], axis=1)], axis=0)
+        top = self._Y.T @ left
+        H = np.empty((2 * n, 2 * n))
+        H[:n, :] = top
+        H[n:, :n] = top[:, n:].T
+        H[n:, n:] = D.T @ (d22 * D)
+        return H
+
+
+def _check_sigma(sigma):
+    return check_scalar("sigma", sigma)
+
+
+@dataclass(frozen=True)
+class PencilSpectrum:
+    """Critical imbalances of the straight state from a discrete pencil.
+
+    Attributes
+    ----------
+    sigma : ndarray
+        The smallest positive ``sigma`` at which ``H0 + sigma H1`` is
+        singular, increasing.
+    family : tuple of str
+        ``"2kpi"`` for modes odd under the Z2 symmetry
+        ``(xi, theta)(x) -> (xi(1-x), -theta(1-x))`` (eq. (omega): u_c maps
+        to -u_c) and ``"secsol"`` for even modes (roots of eq. (secsol)).
+    parity : ndarray
+        ``<S v, v> / <v, v>`` of each null vector (+-1 to rounding).
+    modes : ndarray, shape ``(len(sigma), 2 dim)``
+        Null vectors (coefficients in ``basis``), L2-normalised.
+    basis : object
+        The basis of the pencil.
+    error_estimate : ndarray or None
+        ``|sigma(n) - sigma(n')|`` against a finer basis, if computed.
+    converged : bool
+    reason : str
+    """
+
+    sigma: np.ndarray
+    family: tuple
+    parity: np.ndarray
+    modes: np.ndarray = field(repr=False)
+    basis: object = None
+    error_estimate: np.ndarray | None = None
+    converged: bool = True
+    reason: str = ""
+
+
+def straight_pencil(density, mu0, basis):
+    """The straight-state Hessian pencil ``hessian(0, sigma) = H0 + sigma H1``.
+
+    Parameters
+    ----------
+    density : EnergyDensity
+    mu0 : float
+        Straight state, eq. (mu0).
+    basis : FourierDirichletBasis or LegendreDirichletBasis
+        Basis for both fields.
+
+    Returns
+    -------
+    H0, H1 : ndarray, shape ``(2 dim, 2 dim)``
+        Second variation of E at u = 0 (eq. (d2E)) at sigma = 0 and its
+        sigma-derivative ``d^2 E_sigma`` (affine in sigma).  Exact by
+        quadrature: the straight-state derivatives of w are constants.
+    """
+    ops = _DenseOperators(basis)
+    z = np.zeros(ops.M)
+    mu = z + mu0
+    d0 = np.array([density.partial(mu, z, z, 0.0, ij) for ij in _PAIRS])
+    d1 = np.array([density.partial(mu, z, z, 0.0, ij, sigma_part=True) for ij in _PAIRS])
+    return ops.bilinear(d0), ops.bilinear(d1)
+
+
+def _block_gram(basis):
+    G = basis.gram()
+    return scipy.linalg.block_diag(G, G)
+
+
+def _symmetry_signs(basis):
+    r = basis.reflection_signs()
+    return np.concatenate([r, -r])
+
+
+def pencil_spectrum(H0, H1, basis, n):
+    """The ``n`` smallest positive singular points of ``H0 + sigma H1``.
+
+    Solves the symmetric-definite problem ``H1 v = lambda H0 v`` (``H0``
+    positive definite: the straight state is stable at sigma = 0), so that
+    ``sigma = -1/lambda``; each value is polished by the Rayleigh quotient
+    ``sigma = -v.H0 v / v.H1 v`` (stationary at eigenvectors).  Galerkin
+    values are upper bounds of the exact ones (min-max principle).
+
+    Raises
+    ------
+    ValueError
+        If ``H0`` is not positive definite, or the pencil has fewer than
+        ``n`` positive critical values.
+    """
+    n = int(check_scalar("n", n, lo=1))
+    try:
+        lam, vec = scipy.linalg.eigh(H1, H0)
+    except np.linalg.LinAlgError as exc:
+        raise ValueError("the straight-state Hessian at sigma = 0 is not positive definite; "
+                         f"the pencil cannot be solved ({exc})") from None
+    neg = np.flatnonzero(lam < 0.0)
+    if len(neg) < n:
+        raise ValueError(f"n = {n} is outside the allowed range [1, {len(neg)}]: the pencil "
+                         f"has only {len(neg)} positive critical values in this basis")
+    V = vec[:, neg[:n]]
+    sig = -np.einsum("ai,ab,bi->i", V, H0, V) / np.einsum("ai,ab,bi->i", V, H1, V)
+    G = _block_gram(basis)
+    S = _symmetry_signs(basis)
+    norm2 = np.einsum("ai,ab,bi->i", V, G, V)
+    parity = np.einsum("ai,ab,bi->i", S[:, None] * V, G, V) / norm2
+    V = V / np.sqrt(norm2)
+    order = np.argsort(sig)
+    fam = tuple("2kpi" if p < 0 else "secsol" for p in parity[order])
+    return PencilSpectrum(sig[order], fam, parity[order], V[:, order].T, basis)
+
+
+def _straight_state(density):
+    """``mu0``: root of ``d_1 w(mu, 0, 0) = 0`` (eq. (mu00)) for this density.
+
+    Starts from :func:`galerkin_rod.mu0` (eq. (mu0)) and takes Newton steps
+    on ``d_1 w`` evaluated through the density itself, so that ``a = 0`` is
+    an equilibrium of the discrete energy to rounding (``d_11 w > 0`` at the
+    root: the straight state minimises ``w(mu, 0, 0)``).
+    """
+    m = float(_mu0(*density.params.as_tuple()))
+    for _ in range(3):
+        step = density.partial(m, 0.0, 0.0, 0.0, (0,)) / density.partial(m, 0.0, 0.0, 0.0, (0, 0))
+        m -= float(step)
+        if abs(step) <= 4 * np.finfo(float).eps * m:
+            break
+    return m
+
+
+def _legendre_size(n):
+    """Legendre pencil size for the first n critical values (docs/galerkin.md)."""
+    return 24 + 8 * n
+
+
+class GalerkinRod:
+    """Modal (Fourier-Galerkin) potential of the rod, E(a, sigma) and derivatives.
+
+    Parameters
+    ----------
+    params : Params
+        (eps, alpha, gamma), eq. (const).
+    n_modes : int, optional
+        Fourier modes per field (``N``; ``4 N`` unknowns).  Default
+        :data:`DEFAULT_N_MODES`.
+    surface : {"truncated", "exact"}
+        Surface energy model of :class:`~galerkin_rod.energy.EnergyDensity`.
+    transform : {"auto", "dense", "fft"}
+        How grid values and gradient/Hessian integrals are computed; both
+        give the same numbers to rounding.  ``"auto"``: FFT for
+        ``n_modes >= FFT_CROSSOVER_N``.
+    n_quad : int, optional
+        Quadrature points (default: the smallest FFT-friendly ``M > 4 N``).
+
+    Raises
+    ------
+    ValueError
+        On an invalid ``n_modes``, ``surface``, ``transform`` or ``n_quad``.
+
+    Notes
+    -----
+    ``mu0`` is the root of eq. (mu0) (:func:`galerkin_rod.mu0`), polished by
+    Newton steps on ``d_1 w(mu, 0, 0)`` of this density; it is the same for
+    both surface models (the surface terms agree at p = q = 0).
+    """
+
+    def __init__(self, params, n_modes=None, surface="truncated", transform="auto", n_quad=None):
+        if not isinstance(params, Params):
+            raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
+        if transform not in TRANSFORMS:
+            raise ValueError(f"transform = {transform!r} is not one of {TRANSFORMS}")
+        self.params = params
+        self.density = EnergyDensity(params, surface)
+        self.surface = surface
+        self.mu0 = _straight_state(self.density)
+        self.basis = FourierDirichletBasis(DEFAULT_N_MODES if n_modes is None else n_modes, n_quad)
+        self.n_modes = self.basis.n_modes
+        self.size = 2 * self.basis.dim
+        if transform == "auto":
+            transform = "fft" if self.n_modes >= FFT_CROSSOVER_N else "dense"
+        self.transform = transform
+        self._ops = _DenseOperators(self.basis)
+        self._gram = _block_gram(self.basis)
+        self._signs = _symmetry_signs(self.basis)
+
+    def __repr__(self):
+        return (f"GalerkinRod({self.params!r}, n_modes={self.n_modes}, surface={self.surface!r}, "
+                f"transform={self.transform!r})")
+
+    # -- fields --------------------------------------------------------------
+    def _check_a(self, a, name="a"):
+        a = np.asarray(a, dtype=float)
+        if a.shape != (self.size,):
+            raise ValueError(f"{name} has shape {a.shape}; expected ({self.size},) = 4 n_modes "
+                             f"for n_modes = {self.n_modes}")
+        return check_array(name, a)
+
+    def _grid(self, a, name="a"):
+        """``(xi, xi', theta')`` on the quadrature grid."""
+        a = self._check_a(a, name)
+        if self.transform == "fft":
+            n = self.basis.dim
+            return self.basis.grid_values([a[:n], a[:n], a[n:]], [0, 1, 1])
+        return self._ops.fields(a)
+
+    def _args(self, a):
+        z = self._grid(a)
+        mu = self.mu0 + z[0]
+        if mu.min() <= 0.0:
+            raise ValueError(f"a gives mu = mu0 + xi = {mu.min()!r} <= 0 on the grid: outside the "
+                             "admissible set mu > 0 where w is defined")
+        return mu, z[1], z[2]
+
+    def fields(self, a, x=None):
+        """``mu = mu0 + xi``, ``mu'``, ``theta``, ``theta'`` at ``x`` (default grid).
+
+        Returns
+        -------
+        RodFields
+        """
+        a = self._check_a(a)
+        if x is None:
+            x = self.basis.quadrature()[0]
+        V, D = self.basis.vandermonde(x, 0), self.basis.vandermonde(x, 1)
+        n = self.basis.dim
+        ax, at = a[:n], a[n:]
+        return RodFields(np.asarray(x, dtype=float), self.mu0 + V @ ax, D @ ax, V @ at, D @ at)
+
+    # -- energy and derivatives -------------------------------------------------
+    def energy(self, a, sigma):
+        """``E(a, sigma) = int_0^1 w(mu0 + xi, xi', theta') dx`` (trapezoid rule)."""
+        sigma = _check_sigma(sigma)
+        mu, p, q = self._args(a)
+        return float(self._ops.w @ self.density(mu, p, q, sigma))
+
+    def _partials1(self, mu, p, q, sigma, sigma_part):
+        return np.array([self.density.partial(mu, p, q, sigma, (i,), sigma_part) for i in range(3)])
+
+    def _partials2(self, mu, p, q, sigma, sigma_part):
+        return np.array([self.density.partial(mu, p, q, sigma, ij, sigma_part) for ij in _PAIRS])
+
+    def _load(self, r):
+        if self.transform == "fft":
+            b = self.basis
+            C, S = b.quad_coefficients(r)
+            gx = b.load_vectors(C[0], S[0], 0) + b.load_vectors(C[1], S[1], 1)
+            return np.concatenate([gx, b.load_vectors(C[2], S[2], 1)])
+        return self._ops.load(r)
+
+    def _bilinear(self, d):
+        if self.transform == "dense":
+            return self._ops.bilinear(d)
+        b, n = self.basis, self.basis.dim
+        C, S = b.quad_coefficients(d)      # rows ordered as _PAIRS: 00 01 11 02 12 22
+        vv = b.weighted_gram(C[0], S[0], 0, 0)
+        vd = b.weighted_gram(C[[1, 3]], S[[1, 3]], 0, 1)
+        dd = b.weighted_gram(C[[2, 4, 5]], S[[2, 4, 5]], 1, 1)
+        H = np.empty((2 * n, 2 * n))
+        H[:n, :n] = vv + vd[0] + vd[0].T + dd[0]
+        H[:n, n:] = vd[1] + dd[1]
+        H[n:, :n] = H[:n, n:].T
+        H[n:, n:] = dd[2]
+        return H
+
+    def gradient(self, a, sigma, sigma_part=False):
+        """``dE/da`` (length ``4 N``): ``sum_i B_i^T W dw_i``.
+
+        ``sigma_part=True`` gives the gradient of ``E_sigma = dE/dsigma``.
+        """
+        sigma = _check_sigma(sigma)
+        return self._load(self._partials1(*self._args(a), sigma, sigma_part))
+
+    def hessian(self, a, sigma, sigma_part=False):
+        """``d^2E/da^2`` (``4N x 4N``, symmetric): ``sum_ij B_i^T W diag(d2w_ij) B_j``."""
+        sigma = _check_sigma(sigma)
+        return self._bilinear(self._partials2(*self._args(a), sigma, sigma_part))
+
+    def gradient_hessian(self, a, sigma):
+        """``(gradient(a, sigma), hessian(a, sigma))`` sharing one field evaluation."""
+        sigma = _check_sigma(sigma)
+        args = self._args(a)
+        return (self._load(self._partials1(*args, sigma, False)),
+                self._bilinear(self._partials2(*args, sigma, False)))
+
+    def gradient_sigma(self, a):
+        """``d/dsigma`` of the gradient (E is affine in sigma)."""
+        return self.gradient(a, 0.0, sigma_part=True)
+
+    def hessian_sigma(self, a):
+        """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""
+        return self.hessian(a, 0.0, sigma_part=True)
+
+    def _directional(self, u, name):
+        return self._grid(u, name)
+
+    def d3(self, a, sigma, u, v):
+        """The vector ``d^3 E(a, sigma)[u, v, .]`` (eq. (d3E) at a = 0).
+
+        ``sum_k B_k^T W (sum_ij d3w_ijk z(u)_i z(v)_j)``.
+        """
+        sigma = _check_sigma(sigma)
+        T = self.density.tensor(*self._args(a), sigma, 3)
+        zu, zv = self._directional(u, "u"), self._directional(v, "v")
+        return self._load(np.einsum("ijkm,im,jm->km", T, zu, zv))
+
+    def d4(self, a, sigma, u, v, w, z):
+        """The number ``d^4 E(a, sigma)[u, v, w, z]`` (eq. (d4E) at a = 0)."""
+        sigma = _check_sigma(sigma)
+        T = self.density.tensor(*self._args(a), sigma, 4)
+        zs = [self._directional(c, n) for c, n in ((u, "u"), (v, "v"), (w, "w"), (z, "z"))]
+        return float(np.einsum("ijklm,im,jm,km,lm,m->", T, *zs, self._ops.w))
+
+    # -- inner products, amplitude, symmetry ------------------------------------
+    def gram(self):
+        """L2 Gram matrix of ``u = (xi, theta)``: ``<u, v> = a_u . G a_v``."""
+        return self._gram.copy()
+
+    def amplitude_vector(self):
+        """``l`` with ``eta = l . a = <u, u_c> / <u_c, u_c>`` (decomposition (decomp))."""
+        c = self.critical_vector()
+        Gc = self._gram @ c
+        return Gc / (c @ Gc)
+
+    def amplitude(self, a):
+        """The Lyapunov-Schmidt amplitude ``eta = <u, u_c> / <u_c, u_c>``."""
+        return float(self.amplitude_vector() @ self._check_a(a))
+
+    def symmetry_signs(self):
+        """Signs of the Z2 action ``(xi, theta)(x) -> (xi(1-x), -theta(1-x))``."""
+        return self._signs.copy()
+
+    def symmetry(self, a):
+        """Image of ``a`` under the Z2 symmetry of E (w is even in mu')."""
+        return self._signs * self._check_a(a)
+
+    # -- straight state ------------------------------------------------------------
+    def straight_pencil(self):
+        """``(H0, H1)`` with ``hessian(0, sigma) = H0 + sigma H1``."""
+        return straight_pencil(self.density, self.mu0, self.basis)
+
+    @cached_property
+    def _critical(self):
+        H0, H1 = self.straight_pencil()
+        sp = pencil_spectrum(H0, H1, self.basis, 1)
+        sc, v = float(sp.sigma[0]), sp.modes[0]
+        v = v / v[0]          # paper normalisation: xi_c = sin(2 pi x)
+        res = np.linalg.norm((H0 + sc * H1) @ v) / np.linalg.norm(H0)
+        return sc, v, res
+
+    def sigma_c(self):
+        """Smallest positive sigma at which ``H0 + sigma H1`` is singular, eq. (sigmac).
+
+        Exact up to rounding for every ``n_modes >= 1`` (the 2 pi mode lies in
+        the basis).
+        """
+        return self._critical[0]
+
+    def critical_vector(self):
+        """Coefficients of the null vector ``u_c`` of ``H(sigma_c)``, eq. (Nuc).
+
+        Normalised as in the paper, ``u_c = (sin 2 pi x, kappa (1 - cos 2 pi x))``:
+        the ``sin 2 pi x`` coefficient of ``xi`` is 1.
+        """
+        return self._critical[1].copy()
+
+    def kappa(self):
+        """``kappa`` of eq. (K) read off the modal null vector."""
+        return float(self._critical[1][self.basis.dim + self.n_modes])
+
+    def spectrum(self, n=4, basis="legendre", n_basis=None):
+        """The ``n`` smallest positive critical imbalances of the straight state.
+
+        Parameters
+        ----------
+        n : int
+        basis : {"legendre", "fourier"}
+            ``"fourier"`` uses this rod's pencil: exact on the 2k*pi family
+            (eq. (omega)) but only algebraically convergent on the secsol
+            family (eq. (secsol)), whose modes are not periodic.
+            ``"legendre"`` uses a Shen-Legendre pencil, spectrally convergent
+            on both; its size defaults to ``24 + 8 n`` and the result carries
+            the difference against a pencil 16 functions larger as
+            ``error_estimate`` (``converged`` if below 1e-12 relative).
+        n_basis : int, optional
+            Legendre functions per field.
+
+        Returns
+        -------
+        PencilSpectrum
+        """
+        n = int(check_scalar("n", n, lo=1))
+        if basis == "fourier":
+            return pencil_spectrum(*self.straight_pencil(), self.basis, n)
+        if basis != "legendre":
+            raise ValueError(f"basis = {basis!r} is not one of ('legendre', 'fourier')")
+        L = _legendre_size(n) if n_basis is None else int(check_scalar("n_basis", n_basis, lo=2))
+        out = []
+        for size in (L, L + 16):
+            b = LegendreDirichletBasis(size)
+            out.append(pencil_spectrum(*straight_pencil(self.density, self.mu0, b), b, n))
+        err = np.abs(out[0].sigma - out[1].sigma)
+        ok = bool(np.all(err <= 1e-12 * out[1].sigma)) and out[0].family == out[1].family
+        reason = "" if ok else (f"Legendre pencil of size {L} and {L + 16} differ by "
+                                f"{err.max():.3g}; increase n_basis")
+        sp = out[0]
+        return PencilSpectrum(sp.sigma, sp.family, sp.parity, sp.modes, sp.basis, err, ok, reason)
+
+    def pitchfork(self):
+        """Lyapunov-Schmidt coefficients at sigma_c; see
+        :func:`galerkin_rod.reduction.modal_pitchfork`."""
+        from .reduction import modal_pitchfork
+        return modal_pitchfork(self)
