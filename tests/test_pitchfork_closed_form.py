@@ -395,6 +395,11 @@ def test_printed_d3_display_canonical():
     assert pr.d3 == pytest.approx(0.0189434, rel=1e-5)
     assert R.d3 == pytest.approx(-31.719383, rel=1e-7)
     assert rel_diff(pr.d3, R.d3) > 0.99
+    cm = R.cm
+    G = gamma_lambda(*CANONICAL.as_tuple(), cm.mu0, cm.sigma_c)
+    Y1, Y2, Y3 = R.Upsilon
+    on_truth = -0.25 * G["Gamma1"] * (Y1 - 2 * Y3) + PI * (G["Gamma3"] * R.Psi[1] + PI * G["Gamma2"] * (Y2 + 2 * Y3))
+    assert on_truth == pytest.approx(0.1371220, rel=1e-6)
 
 
 def betas_formula(p, Upsilon, Psi, with_kappa):
