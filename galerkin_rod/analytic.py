@@ -192,8 +192,9 @@ def sigma_c(eps, alpha, gamma):
     -------
     sigma_c : ndarray or float
         ``inf`` where ``gamma = 0`` (no surface tension, no bifurcation).
-        Physically the imbalance satisfies ``|sigma| <= 1/2``, so parameters
-        with ``sigma_c > 1/2`` cannot bifurcate (grey cells of Table 1).
+        The paper greys the cells of Table 1 with ``sigma_c > 1/2``; in the
+        units of eq. (wtot) the physical imbalance ranges over [-1, 1], so the
+        bound is ``sigma_c <= 1`` (``docs/errata.md``, row 28).
 
     Examples
     --------

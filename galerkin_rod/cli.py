@@ -56,8 +56,9 @@ def _format_table(values, printed=None):
         same = np.round(values, 4) == printed
         lines.append(f"cells equal to the printed Table 1 after rounding to 4 decimals: "
                      f"{int(same.sum())}/{same.size}")
-        lines.append("cells with sigma_c > 1/2 are the paper's grey (non-admissible) cells: "
-                     f"{int((values > 0.5).sum())}")
+        lines.append("cells with sigma_c > 1/2 (the paper's grey, 'non-admissible' cells): "
+                     f"{int((values > 0.5).sum())}; with the imbalance of eq. (wtot) ranging over "
+                     f"[-1, 1] (docs/errata.md, row 28) cells above 1: {int((values > 1).sum())}")
     return "\n".join(lines)
 
 
@@ -79,8 +80,9 @@ def _cmd_sigma_c(args, out):
     print(f"sigma_c = {cm.sigma_c:.15g}", file=out)
     print(f"kappa   = {cm.kappa:.15g}", file=out)
     if sigma is not None:
-        side = "above" if abs(sigma) > cm.sigma_c else "below"
-        print(f"sigma   = {sigma:.15g} (from the tensions, eq. (const)): |sigma| is {side} sigma_c",
+        side = "above" if abs(2 * sigma) > cm.sigma_c else "below"
+        print(f"sigma   = {sigma:.15g} (from the tensions, eq. (const)); in the units of eq. (wtot) "
+              f"and sigma_c it is 2 sigma = {2 * sigma:.15g}, {side} sigma_c (docs/errata.md, row 28)",
               file=out)
     return 0
 
@@ -121,7 +123,8 @@ def _cmd_paper(args, out):
 
     _section("Kras softening (section 5)", out)
     k = analytic.kras_softening(healthy=p)
-    print(f"sigma_h = {k.sigma_h:.4f}, sigma_t = {k.sigma_t:.4f} (paper: 0.25 and 0)", file=out)
+    print(f"sigma_h = {k.sigma_h:.4f}, sigma_t = {k.sigma_t:.4f} (eq. (const); paper: 0.25 and 0); "
+          f"in the units of sigma_c: {2 * k.sigma_h:.4f} and {2 * k.sigma_t:.4f}", file=out)
     print(f"softening ratio chi^3 (sa+sb)^h/(sa+sb)^t = {k.ratio_paper_formula:.4f} "
           f"(paper prints {k.ratio_printed})", file=out)
     print(f"same ratio with the exact quartic for mu0 at the canonical healthy tissue: "

@@ -13,6 +13,10 @@ symbol     definition (eq. (const))                     admissible range
 ``sigma``  (sigma_a - sigma_b) / (2 (sigma_a+sigma_b))  -1/2 <= sigma <= 1/2
 =========  ===========================================  ==================
 
+Caution (``docs/errata.md``, row 28): the energy eq. (wtot) is written so that
+the physical tensions enter it as ``2 sigma``; the library's energy, sigma_c
+and branches use the sigma of eq. (wtot), whose physical range is [-1, 1].
+
 ``Params`` holds (eps, alpha, gamma); the imbalance ``sigma`` is the
 continuation parameter and is passed separately everywhere.
 
@@ -144,7 +148,15 @@ class Params:
         -------
         params : Params
         sigma : float
-            Apico-basal imbalance, in [-1/2, 1/2].
+            Apico-basal imbalance of eq. (const), in [-1/2, 1/2].
+
+        Notes
+        -----
+        The dimensionless surface energy of the paper carries ``sigma/2``
+        where eq. (const) implies ``sigma`` (``docs/errata.md``, row 28), so
+        the imbalance that enters eq. (wtot) -- and that :func:`sigma_c` and
+        Table 1 are measured in -- is ``2 * sigma`` for these tensions,
+        ``(sigma_a - sigma_b) / (sigma_a + sigma_b)`` in [-1, 1].
         """
         h = check_scalar("h", h, lo=0.0, lo_open=True)
         ell = check_scalar("ell", ell, lo=0.0, lo_open=True)

@@ -32,7 +32,7 @@ def test_sigma_c_dimensionless():
 def test_sigma_c_dimensional():
     rc, text = run(["sigma-c", "--h", "10", "--ell", "100", "--alpha1", "1", "--alpha2", "4",
                     "--sigma-a", "30", "--sigma-b", "10"])
-    assert rc == 0 and "gamma = 0.08" in text and "sigma   = 0.25" in text
+    assert rc == 0 and "gamma = 0.08" in text and "sigma   = 0.25" in text and "2 sigma = 0.5" in text
 
 
 def test_paper_command():
