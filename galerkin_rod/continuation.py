@@ -7,7 +7,8 @@ unknowns provides
 * ``d.size``; ``d.energy(a, sigma)``; ``d.gradient(a, sigma)`` (n,);
   ``d.hessian(a, sigma)`` (n, n) symmetric; ``d.gradient_sigma(a)`` (n,),
   the sigma-derivative of the gradient (the energy is affine in sigma);
-* ``d.amplitude(a)`` -> eta and ``d.amplitude_vector`` (n,), with
+* ``d.amplitude(a)`` -> eta and ``d.amplitude_vector`` (n,) (an array
+  attribute or a zero-argument method returning it), with
   ``eta = amplitude_vector . a``;
 * optionally ``d.sigma_c()`` (a guess for the critical value, eq. (sigmac);
   it is refined on the discrete problem), ``d.critical_vector()`` (null
@@ -39,34 +40,53 @@ Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
    the amplitude by about ``ds``, and ``sigma_weight`` sets how much a pure
    change of sigma counts.  ``ds`` is therefore measured in units of eta.
 5. *Step control*: ``ds`` grows by ``grow_factor`` after a corrector that
-   converged in at most ``fast_newton_iter`` iterations and shrinks by
-   ``shrink_factor`` (retrying) after a failed corrector or a tangent that
-   turned by more than ``max_tangent_angle``; the branch stops with status
-   ``"failed"`` when ``ds < ds_min``.
-6. *Stops*: ``|eta| = eta_max`` and ``sigma`` on a bound of ``sigma_bounds``
-   are located exactly (the last point lies on the boundary); ``max_steps``.
+   converged in at most ``fast_newton_iter`` iterations, shrinks after one
+   needing more than twice that, and is halved (retrying) after a failed
+   corrector (damped Newton; a ValueError/ArithmeticError from ``d``, e.g.
+   mu <= 0, counts as a failure) or a tangent that turned by more than
+   ``max_tangent_angle``; the branch stops with status ``"failed"`` when
+   ``ds < ds_min``.  A step holding several singular points is bisected
+   until they are separated (or closer than ``ds_resolve``).
+6. *Stops*: ``|eta| = eta_max`` (solved at exactly that eta) and ``sigma`` on
+   a bound of ``sigma_bounds`` (located to event_tol) end the branch on the
+   boundary; ``max_steps``.
 
 Events (test function whose sign change between two accepted points marks it)
 --------------------------------------------------------------------------
 ``fold``
-    ``d sigma / ds`` (stored in ``event_values["fold"]``); located as the zero
-    of ``d sigma / d eta`` from ``[[H, g_sigma], [l^T, 0]] (v, s) = (0, 1)``.
+    ``d sigma / ds`` changes sign while ``det [[H, g_sigma], [t^T]]`` does
+    not (a limit point: a Hessian eigenvalue crosses zero there, so a
+    ``stability`` event accompanies it); stored in ``event_values["fold"]``
+    and located on ``d sigma / ds`` (equivalently ``d sigma / d eta = 0``).
 ``stability``
     ``n_negative`` changes; located as the zero of the Hessian eigenvalue
     ``lambda_k`` (ascending order, ``k = min`` of the two Morse indices).
 ``bifurcation``
-    the starting branch point (with sigma_c) and any later simple branch
-    point, detected by the sign of ``det [[H, g_sigma], [t^T]]`` (stored in
-    ``event_values["bifurcation"]``; it changes sign at simple branch points
-    but not at folds) and located like a stability change.
+    the starting branch point (with the refined sigma_c) and any later
+    simple branch point, detected by a sign change of
+    ``det [[H, g_sigma], [t^T]]`` (its sign is ``event_values["bifurcation"]``;
+    it changes at simple branch points but not at folds).  If ``d sigma / ds``
+    changes sign too, it is a pitchfork passed along its bifurcated branch
+    (sigma turns, the critical eigenvalue touches zero without crossing),
+    e.g. a symmetric configuration or the branch returning through a branch
+    point; this is reported as ``bifurcation``, not ``fold``.  Located on
+    the crossing eigenvalue or on the determinant.
 user kinds
     ``d.event_functions()``; located on the test function itself.
 ``stop``
     the last event, with the stop reason.
 
-Every location is an Illinois (modified regula falsi) iteration in eta,
-safeguarded by bisection, each trial point re-solved by
-:func:`newton_equilibrium`; the returned bracket has width ``<= event_tol``.
+Every location is an Illinois (modified regula falsi) iteration, safeguarded
+by bisection, in the secant parameter of the step: each trial point is
+re-solved by the arclength corrector on the secant hyperplane (this is
+``newton_equilibrium`` at fixed eta where eta is monotone, and also works
+through turning points of eta).  An event is ``converged`` when the two
+bracketing equilibria differ by ``<= event_tol`` in eta and in the metric.
+Near branch points the equilibria are ill-conditioned (two branches cross):
+the achievable accuracy is then about the square root of the rounding
+error (typically 1e-7 to 1e-9), and such events are reported with
+``converged = False`` and a message saying how far apart the bracketing
+solutions remained; the bracket of an unconverged event is indicative only.
 
 References
 ----------
@@ -87,6 +107,13 @@ from .branch import EVENT_KINDS, Branch, Event, jsonable
 from .params import check_scalar
 
 __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_branch"]
+
+#: A trial point of an event location is rejected (as lying on another
+#: branch) when the corrector moved it farther than the bracket's arclength
+#: from its predictor, or than this floor (metric units, i.e. about eta):
+#: near a branch point the corrector is ill-conditioned and legitimately
+#: moves by more than the (tiny) bracket.
+_JUMP_FLOOR = 1e-6
 
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
@@ -135,6 +162,11 @@ class ContinuationSettings:
         Weight of sigma in the arclength metric, ``> 0``.
     predictor : {"tangent", "secant"}
         Predictor of each continuation step.
+    ds_resolve : float
+        A step holding several singular points (a fold and a branch point,
+        two eigenvalue crossings, ...) is bisected until they are separated
+        or closer than this (then reported as one branch point),
+        ``>= ds_min``.
 
     Raises
     ------
@@ -155,19 +187,23 @@ class ContinuationSettings:
     grow_factor: float = 1.5
     shrink_factor: float = 0.5
     fast_newton_iter: int = 3
-    max_tangent_angle: float = 0.6
+    max_tangent_angle: float = 0.3
     sigma_weight: float = 1.0
     predictor: str = "tangent"
+    ds_resolve: float = 1e-6
 
     def __post_init__(self):
         pos = dict(lo=0.0, lo_open=True)
-        for name in ("ds_min", "ds_max", "newton_tol", "eta_max", "sigma_weight"):
+        for name in ("ds_min", "ds_max", "newton_tol", "eta_max", "sigma_weight", "ds_resolve"):
             self._set(name, _checked(name, getattr(self, name), "use a positive finite value", **pos))
         for name in ("newton_max_iter", "max_steps", "event_max_iter", "fast_newton_iter"):
             self._set(name, _checked_int(name, getattr(self, name)))
         if self.ds_min > self.ds_max:
             raise ValueError(f"ds_min = {self.ds_min!r} exceeds ds_max = {self.ds_max!r}: "
                              "lower ds_min or raise ds_max")
+        if self.ds_resolve < self.ds_min:
+            raise ValueError(f"ds_resolve = {self.ds_resolve!r} is below ds_min = {self.ds_min!r}: "
+                             "raise ds_resolve or lower ds_min")
         self._set("ds0", _checked("ds0", self.ds0, "choose ds0 between ds_min and ds_max",
                                   lo=self.ds_min, hi=self.ds_max))
         self._set("event_tol", _checked("event_tol", self.event_tol,
@@ -227,7 +263,9 @@ class NewtonResult:
     converged : bool
     status : str
         ``"converged"``, ``"max_iter"``, ``"nan"`` (non-finite residual or
-        Jacobian) or ``"singular"`` (the linear system could not be solved).
+        Jacobian), ``"singular"`` (the linear system could not be solved) or
+        ``"domain"`` (``d.gradient``/``d.hessian`` raised ValueError or
+        ArithmeticError, e.g. an iterate with mu <= 0).
     reason : str
         Human-readable explanation.
     iterations : int
@@ -248,18 +286,28 @@ class NewtonResult:
     eta: float | None = None
 
 
-def _newton(residual, jacobian, z0, tol, max_iter, polish=False):
-    """Plain Newton on ``residual(z) = 0``; returns (z or None, status, reason, iters, res).
+#: Exceptions from ``d.gradient`` / ``d.hessian`` that mean "this iterate is
+#: outside the domain of the energy" (e.g. mu <= 0): the Newton solve fails
+#: with status ``"domain"`` instead of aborting the continuation.
+_EVAL_ERRORS = (ValueError, ArithmeticError)
 
-    With ``polish`` one extra step is taken after convergence and kept if it
-    does not increase the residual (quadratic convergence makes it nearly free
-    accuracy, used where events are located).
+
+def _newton(residual, jacobian, z0, tol, max_iter, polish=False):
+    """Damped Newton on ``residual(z) = 0``; returns (z or None, status, reason, iters, res).
+
+    Each Newton step is halved (up to 5 times) until the residual
+    ``max |r|`` decreases; if no trial decreases it, the longest evaluable
+    step is taken.  With ``polish`` one extra step is taken after convergence
+    and kept if it does not increase the residual (quadratic convergence
+    makes it nearly free accuracy).
     """
     z = np.array(z0, dtype=float)
-    res = math.inf
-    for it in range(max_iter + 1):
+    try:
         r = residual(z)
-        res = float(np.max(np.abs(r))) if r.size else 0.0
+    except _EVAL_ERRORS as exc:
+        return None, "domain", _domain_reason(exc, 0), 0, math.inf
+    res = _maxabs(r)
+    for it in range(max_iter + 1):
         if not math.isfinite(res):
             return None, "nan", f"non-finite residual after {it} iterations", it, res
         if res <= tol:
@@ -268,7 +316,10 @@ def _newton(residual, jacobian, z0, tol, max_iter, polish=False):
             return z, "converged", f"converged in {it} iterations (residual {res:.2e})", it, res
         if it == max_iter:
             break
-        J = jacobian(z)
+        try:
+            J = jacobian(z)
+        except _EVAL_ERRORS as exc:
+            return None, "domain", _domain_reason(exc, it), it, res
         if not np.all(np.isfinite(J)):
             return None, "nan", f"non-finite Jacobian after {it} iterations", it, res
         try:
@@ -277,19 +328,67 @@ def _newton(residual, jacobian, z0, tol, max_iter, polish=False):
             return None, "singular", f"singular Jacobian after {it} iterations", it, res
         if not np.all(np.isfinite(step)):
             return None, "singular", f"ill-conditioned Jacobian after {it} iterations", it, res
-        z = z - step
+        trial = _damped_step(residual, z, step, res)
+        if isinstance(trial, Exception):
+            return None, "domain", _domain_reason(trial, it + 1), it + 1, res
+        z, r, res = trial
     return None, "max_iter", (f"no convergence in {max_iter} iterations "
                               f"(residual {res:.2e} > tol {tol:.1e})"), max_iter, res
 
 
-def _polish(residual, jacobian, z, res):
-    try:
-        z1 = z - np.linalg.solve(jacobian(z), residual(z))
-    except np.linalg.LinAlgError:
-        return z, res
-    r1 = residual(z1)
-    res1 = float(np.max(np.abs(r1)))
-    return (z1, res1) if np.all(np.isfinite(z1)) and res1 <= res else (z, res)
+def _maxabs(r):
+    return float(np.max(np.abs(r))) if r.size else 0.0
+
+
+def _damped_step(residual, z, step, res):
+    """``(z_new, r_new, res_new)`` by step halving, or the evaluation error."""
+    fallback, error = None, None
+    for k in range(6):
+        z_try = z - 0.5 ** k * step
+        try:
+            r_try = residual(z_try)
+        except _EVAL_ERRORS as exc:
+            error = error or exc
+            continue
+        res_try = _maxabs(r_try)
+        if res_try < res:
+            return z_try, r_try, res_try
+        if fallback is None and math.isfinite(res_try):
+            fallback = (z_try, r_try, res_try)
+        if k == 0 and fallback is None:
+            fallback = (z_try, r_try, res_try)     # non-finite: reported by the caller
+    return fallback if fallback is not None else error
+
+
+def _domain_reason(exc, it):
+    return (f"the discretization could not be evaluated after {it} iterations "
+            f"({type(exc).__name__}: {exc})")
+
+
+def _polish(residual, jacobian, z, res, max_steps=6):
+    """Extra Newton steps while the residual at least halves (down to roundoff).
+
+    Near a branch point Newton converges only linearly, and the solution
+    error along the nearly singular direction scales like the square root of
+    the residual; driving the residual to roundoff is what makes event
+    locations there accurate.
+    """
+    r = None
+    for _ in range(max_steps):
+        try:
+            r = residual(z) if r is None else r
+            z1 = z - np.linalg.solve(jacobian(z), r)
+            r1 = residual(z1)
+        except (np.linalg.LinAlgError,) + _EVAL_ERRORS:
+            break
+        res1 = _maxabs(r1)
+        if not (np.all(np.isfinite(z1)) and res1 <= res):
+            break
+        improved = res1 < 0.5 * res
+        z, r, res = z1, r1, res1
+        if not improved or res == 0.0:
+            break
+    return z, res
 
 
 def _bordered(H, col, row, corner):
@@ -297,6 +396,12 @@ def _bordered(H, col, row, corner):
     J = np.empty((n + 1, n + 1))
     J[:n, :n], J[:n, n], J[n, :n], J[n, n] = H, col, row, corner
     return J
+
+
+def _amplitude_vector(d):
+    """``d.amplitude_vector`` as an array (an attribute or a zero-argument method)."""
+    ell = d.amplitude_vector
+    return np.asarray(ell() if callable(ell) else ell, dtype=float)
 
 
 def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polish=False):
@@ -351,7 +456,7 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
             return NewtonResult(False, status, reason, it, res)
         return NewtonResult(True, status, reason, it, res, z, sigma0, float(d.amplitude(z)))
     eta = check_scalar("eta", eta)
-    ell = np.asarray(d.amplitude_vector, dtype=float)
+    ell = _amplitude_vector(d)
 
     def residual(z):
         return np.append(np.asarray(d.gradient(z[:n], z[n]), float), ell @ z[:n] - eta)
@@ -387,13 +492,53 @@ class _Point:
         return np.append(self.a, self.sigma)
 
 
+@dataclass(frozen=True)
+class _Located:
+    """Result of an event location (theta: secant parameter of the event on its step)."""
+
+    eta: float
+    sigma: float
+    a: np.ndarray | None
+    bracket: tuple
+    converged: bool
+    message: str
+    theta: float
+
+
+def _sorted(x, y):
+    return (min(x, y), max(x, y))
+
+
+def _hermite(theta, lo, hi, dz_dtheta):
+    """Cubic Hermite interpolation of z between ``lo = (theta0, point0)`` and ``hi``.
+
+    ``dz_dtheta(tau)`` converts a point's tangent to ``dz/dtheta``; a point
+    without a tangent falls back to linear interpolation.
+    """
+    (t0, p0), (t1, p1) = lo, hi
+    h = t1 - t0
+    if h == 0.0:
+        return p0.z.copy()
+    w = (theta - t0) / h
+    if p0.tau is None or p1.tau is None:
+        return (1 - w) * p0.z + w * p1.z
+    h00, h10 = 2 * w ** 3 - 3 * w ** 2 + 1, w ** 3 - 2 * w ** 2 + w
+    h01, h11 = -2 * w ** 3 + 3 * w ** 2, w ** 3 - w ** 2
+    return (h00 * p0.z + h10 * h * dz_dtheta(p0.tau) + h01 * p1.z + h11 * h * dz_dtheta(p1.tau))
+
+
+def _flips(f, g):
+    """Sign change between two finite test values (a zero at the end counts)."""
+    return bool(np.isfinite(f) and np.isfinite(g) and f != 0.0 and (g == 0.0 or np.sign(f) != np.sign(g)))
+
+
 class _Tracer:
     """State of one continuation run (kept small; the loop is in trace_branch)."""
 
     def __init__(self, d, settings, direction, progress):
         self.d, self.s, self.direction, self.progress = d, settings, direction, progress
         self.n = int(d.size)
-        self.ell = np.asarray(d.amplitude_vector, dtype=float)
+        self.ell = _amplitude_vector(d)
         if self.ell.shape != (self.n,):
             raise ValueError(f"d.amplitude_vector has shape {self.ell.shape}; expected ({self.n},)")
         funcs = d.event_functions() if hasattr(d, "event_functions") else {}
@@ -434,16 +579,6 @@ class _Tracer:
             return None
         return self.unit(t) if np.all(np.isfinite(t)) else None
 
-    def dsigma_deta(self, a, sigma):
-        """``d sigma / d eta`` along the branch at fixed-eta parametrisation."""
-        J = _bordered(self.hess(a, sigma), self.gsig(a), self.ell, 0.0)
-        rhs = np.zeros(self.n + 1)
-        rhs[-1] = 1.0
-        try:
-            return float(np.linalg.solve(J, rhs)[-1])
-        except np.linalg.LinAlgError:
-            return math.nan
-
     def make_point(self, a, sigma, eta, tau, newton_iter=0, n_negative=None):
         H = self.hess(a, sigma)
         eigs = np.linalg.eigvalsh(H)
@@ -459,96 +594,212 @@ class _Tracer:
         return p
 
     # ------------------------------------------------------------ location
-    def locate(self, test, p, q):
-        """Illinois iteration in eta for a sign change of ``test(a, sigma)`` between p and q.
+    def secant_solve(self, p, q, theta, lo, hi):
+        """:meth:`_secant_solve`, retried from the nearer bracket solution on failure."""
+        m, reason = self._secant_solve(p, q, theta, lo, hi)
+        if m is None:
+            near = lo if theta - lo[0] <= hi[0] - theta else hi
+            m, reason = self._secant_solve(p, q, theta, near, near)
+        return m, reason
 
-        Returns (eta, sigma, a, bracket, converged, message); ``a`` is None
-        when no converged equilibrium could be produced.
+    def _secant_solve(self, p, q, theta, lo, hi):
+        """Equilibrium on the step p -> q at secant parameter ``theta`` in [0, 1].
+
+        Solves ``gradient = 0`` with ``<z - z_p, t>_M = theta L`` where ``t`` is
+        the unit secant and ``L = |z_q - z_p|_M`` (the arclength corrector on
+        the secant, regular through folds and turning points of eta).  The
+        predictor interpolates the bracketing solutions ``lo = (theta, point)``
+        and ``hi``: cubic Hermite with the tangents of the accepted end points
+        while the bracket is the whole step, linear afterwards.  Linear
+        interpolation inside a shrinking bracket is what keeps the corrector
+        on this branch near a branch point: its error decreases like the
+        square of the bracket width, the distance to the crossing branch only
+        linearly.  Returns ``(point or None, reason)``.
         """
-        if p.eta == q.eta:
-            return (math.nan, math.nan, None, (p.eta, q.eta), False,
-                    "not located: eta does not change along this step")
-        lo, hi = (p, q) if p.eta < q.eta else (q, p)
-        flo, fhi = test(lo.a, lo.sigma), test(hi.a, hi.sigma)
+        n, chord = self.n, q.z - p.z
+        length = math.sqrt(self.dot(chord, chord))
+        row = chord * self.weights / length
+        z0 = p.z
+
+        def residual(z):
+            return np.append(np.asarray(self.d.gradient(z[:n], z[n]), float),
+                             row @ (z - z0) - theta * length)
+
+        def jacobian(z):
+            return np.vstack([np.column_stack([self.hess(z[:n], z[n]), self.gsig(z[:n])]), row])
+
+        guess = _hermite(theta, lo, hi, lambda t: length * t / float(row @ t))
+        z, _, reason, _, _ = _newton(residual, jacobian, guess, self.s.newton_tol,
+                                     2 * self.s.newton_max_iter, polish=True)
+        if z is None:
+            return None, reason
+        jump = math.sqrt(self.dot(z - guess, z - guess))
+        if jump > max((hi[0] - lo[0]) * length, _JUMP_FLOOR):
+            return None, f"the corrector left the branch (moved {jump:.2e} from the predictor)"
+        # no tangent for trial points: near a branch point it is ill-conditioned, and a
+        # bad Hermite slope could send the next corrector onto the crossing branch
+        return _Point(z[:n], float(z[n]), float(self.d.amplitude(z[:n])), None, np.empty(0), 0), reason
+
+    def fold_test(self, p, q):
+        """``d sigma / ds`` with the tangent oriented along the secant p -> q."""
+        row = (q.z - p.z) * self.weights
+
+        def test(a, sigma):
+            t = self.tangent(a, sigma, row)
+            return math.nan if t is None else float(t[-1])
+        return test
+
+    def det_test(self, p, q):
+        """``det [[H, g_sigma], [r^T]]`` with the fixed secant row ``r`` of the step p -> q.
+
+        Its sign equals that of ``det [[H, g_sigma], [t^T]]`` (``r . t > 0``
+        on the step) and it vanishes linearly at a simple branch point; the
+        LU determinant is backward stable, unlike the tangent, whose system
+        is ill-conditioned there.  Scaled by its value at p to avoid overflow.
+        """
+        row = (q.z - p.z) * self.weights
+
+        def logdet(a, sigma):
+            return np.linalg.slogdet(np.vstack([np.column_stack([self.hess(a, sigma), self.gsig(a)]), row]))
+
+        sign0, ref = logdet(p.a, p.sigma)
+
+        def test(a, sigma):
+            sign, val = logdet(a, sigma)
+            return float(sign * sign0 * math.exp(min(val - ref, 700.0)))
+        return test
+
+    def locate(self, test, p, q):
+        """Zero of ``test(a, sigma)`` on the step p -> q (Illinois in the secant parameter).
+
+        Each trial point is re-solved by :meth:`secant_solve`; the iteration
+        stops when the bracketing solutions differ by ``<= event_tol`` both in
+        eta and in the metric ``M``.
+        """
+        tol, side = self.s.event_tol, 0
+        lo, hi = (0.0, p), (1.0, q)
+        flo, fhi = test(p.a, p.sigma), test(q.a, q.sigma)
         if flo == 0.0 or fhi == 0.0:
-            at = lo if flo == 0.0 else hi
-            return at.eta, at.sigma, at.a, (at.eta, at.eta), True, "test function vanishes at a point"
+            at = p if flo == 0.0 else q
+            return _Located(at.eta, at.sigma, at.a, (at.eta, at.eta), True,
+                            "test function vanishes at a continuation point", 0.0 if flo == 0.0 else 1.0)
         if not (np.isfinite(flo) and np.isfinite(fhi)) or np.sign(flo) == np.sign(fhi):
-            return (math.nan, math.nan, None, (lo.eta, hi.eta), False,
-                    "not located: the test function does not change sign in eta on this step "
-                    "(eta not monotone, or several crossings)")
-        tol, side, widths = self.s.event_tol, 0, [hi.eta - lo.eta]
+            return _Located(math.nan, math.nan, None, _sorted(p.eta, q.eta), False,
+                            "not located: the test function does not change sign on this step",
+                            math.nan)
+        length = math.sqrt(self.dot(q.z - p.z, q.z - p.z))
+        widths, message = [1.0], f"not located to {tol:g} in {self.s.event_max_iter} iterations"
         for _ in range(self.s.event_max_iter):
-            width = hi.eta - lo.eta
-            if width <= tol:
+            dz = hi[1].z - lo[1].z
+            if abs(hi[1].eta - lo[1].eta) <= tol and math.sqrt(self.dot(dz, dz)) <= tol:
+                message = "located"
+                break
+            width = hi[0] - lo[0]
+            if width * length < 1e-3 * tol:
+                message = (f"stalled: the bracketing solutions still differ by "
+                           f"{math.sqrt(self.dot(dz, dz)):.1e} (ill-conditioned, e.g. at a branch point)")
                 break
             if len(widths) >= 3 and width > 0.5 * widths[-3]:
-                t = 0.5 * (lo.eta + hi.eta)          # Illinois too slow: bisect
+                t = 0.5 * (lo[0] + hi[0])              # Illinois too slow: bisect
             else:
-                t = (lo.eta * fhi - hi.eta * flo) / (fhi - flo)
-            margin = min(0.5 * tol, 0.25 * width)
-            t = min(max(t, lo.eta + margin), hi.eta - margin)
-            w = (t - lo.eta) / width
-            res = self.newton((1 - w) * lo.a + w * hi.a, (1 - w) * lo.sigma + w * hi.sigma, t)
-            if not res.converged:
-                best = lo if abs(flo) <= abs(fhi) else hi
-                return (best.eta, best.sigma, best.a, (lo.eta, hi.eta), False,
-                        f"not located: Newton failed at eta = {t!r} ({res.reason})")
-            m = _Point(res.a, res.sigma, t, None, np.empty(0), 0)
+                t = (lo[0] * fhi - hi[0] * flo) / (fhi - flo)
+            margin = min(0.5 * tol / length, 0.25 * width)
+            t = min(max(t, lo[0] + margin), hi[0] - margin)
+            m, reason = self.secant_solve(p, q, t, lo, hi)
+            if m is None:
+                message = f"not located: Newton failed on the step ({reason})"
+                break
             fm = test(m.a, m.sigma)
             if fm == 0.0:
-                return t, m.sigma, m.a, (t, t), True, "test function vanishes exactly"
+                return _Located(m.eta, m.sigma, m.a, (m.eta, m.eta), True,
+                                "test function vanishes exactly", t)
             if not np.isfinite(fm):
-                return (t, m.sigma, m.a, (lo.eta, hi.eta), False,
-                        f"not located: non-finite test function at eta = {t!r}")
+                message = "not located: non-finite test function on the step"
+                break
             if np.sign(fm) == np.sign(flo):
-                lo, flo = m, fm
+                lo, flo = (t, m), fm
                 fhi = 0.5 * fhi if side == -1 else fhi
                 side = -1
             else:
-                hi, fhi = m, fm
+                hi, fhi = (t, m), fm
                 flo = 0.5 * flo if side == 1 else flo
                 side = 1
-            widths.append(hi.eta - lo.eta)
-        converged = hi.eta - lo.eta <= tol
+            widths.append(hi[0] - lo[0])
         best = lo if abs(flo) <= abs(fhi) else hi
-        msg = "located" if converged else f"not located to {tol:g} in {self.s.event_max_iter} iterations"
-        return best.eta, best.sigma, best.a, (lo.eta, hi.eta), converged, msg
+        return _Located(best[1].eta, best[1].sigma, best[1].a, _sorted(lo[1].eta, hi[1].eta),
+                        message == "located", message, best[0])
 
     def add_event(self, kind, located, message, index):
-        eta, sigma, a, bracket, converged, how = located
-        self.events.append(Event(kind, eta, sigma, f"{message}; {how}", bracket, converged, a, index))
+        self.events.append(Event(kind, located.eta, located.sigma, f"{message}; {located.message}",
+                                 located.bracket, located.converged, located.a, index))
 
     # --------------------------------------------------------- event tests
     def eig_test(self, k):
         return lambda a, s: float(np.linalg.eigvalsh(self.hess(a, s))[k])
 
     def detect(self, p, q):
-        """Locate the events between consecutive accepted points p -> q."""
+        """Locate the events between consecutive accepted points p -> q.
+
+        Classification of the singular points (``dn`` = change of n_negative):
+        fold flag without det flag -> ``fold`` (and ``stability`` if dn != 0);
+        det flag without fold flag -> ``bifurcation`` (and ``stability``);
+        both flags -> ``bifurcation`` at which sigma turns (a pitchfork passed
+        along its bifurcated branch, e.g. the branch returning through a
+        branch point; the critical eigenvalue touches zero).  Branch points
+        are located on :meth:`det_test`, folds on d sigma / ds, stability
+        changes on the crossing eigenvalue.
+        """
         index, found = len(self.points) - 1, []
         for kind, f in self.funcs.items():
-            fp, fq = p.values[kind], q.values[kind]
-            if np.isfinite(fp) and np.isfinite(fq) and fp != 0.0 and (fq == 0.0 or np.sign(fp) != np.sign(fq)):
+            if _flips(p.values[kind], q.values[kind]):
                 found.append((kind, self.locate(f, p, q), f"test function {kind!r} changes sign"))
-        if np.isfinite(p.fold) and np.isfinite(q.fold) and np.sign(p.fold) != np.sign(q.fold):
-            found.append(("fold", self.locate(self.dsigma_deta, p, q),
-                          "fold: d sigma / ds changes sign"))
+        fold, det = _flips(p.fold, q.fold), _flips(p.det_sign, q.det_sign)
+        dn, k = q.n_negative - p.n_negative, min(p.n_negative, q.n_negative)
         stab = None
-        if p.n_negative != q.n_negative and index > 0:
-            k = min(p.n_negative, q.n_negative)
+        if dn != 0 and index > 0:
             stab = self.locate(self.eig_test(k), p, q)
             found.append(("stability", stab, f"n_negative changes {p.n_negative} -> {q.n_negative} "
                                              f"(Hessian eigenvalue lambda_{k} crosses zero)"))
-        if np.isfinite(p.det_sign) and np.isfinite(q.det_sign) and p.det_sign != q.det_sign:
-            msg = "simple branch point: det [[H, g_sigma], [t^T]] changes sign"
-            if stab is None:
-                stab = (math.nan, math.nan, None, (p.eta, q.eta), False,
-                        "not located: n_negative did not change on this step")
-            found.append(("bifurcation", stab, msg))
-        order = 1.0 if q.eta >= p.eta else -1.0
-        found.sort(key=lambda item: order * (item[1][0] if np.isfinite(item[1][0]) else q.eta))
+        if fold and not det:
+            found.append(("fold", self.locate(self.fold_test(p, q), p, q),
+                          "fold: d sigma / ds changes sign"))
+        elif fold and det:
+            located = self.locate(self.det_test(p, q), p, q)
+            if not located.converged:    # d sigma / ds is ill-conditioned here: flag it
+                rough = self.locate(self.fold_test(p, q), p, q)
+                if rough.a is not None:
+                    located = dataclasses.replace(rough, converged=False, message=(
+                        f"{located.message}; fallback on d sigma / ds, whose tangent is "
+                        "ill-conditioned at a branch point (error typically ~1e-6)"))
+            found.append(("bifurcation", located,
+                          "branch point at which sigma turns (det [[H, g_sigma], [t^T]] and "
+                          "d sigma / ds change sign; the critical eigenvalue touches zero)"))
+        elif det:
+            located = stab
+            if located is None or not located.converged:
+                other = self.locate(self.det_test(p, q), p, q)
+                located = other if located is None or other.converged else located
+            found.append(("bifurcation", located,
+                          "simple branch point: det [[H, g_sigma], [t^T]] changes sign"))
+        found.sort(key=lambda item: item[1].theta if np.isfinite(item[1].theta) else 1.0)
         for kind, located, msg in found:
             self.add_event(kind, located, msg, index)
+
+    def ambiguous(self, p, q):
+        """Whether the step p -> q mixes singular points (retry it with a smaller step)."""
+        if not self.points or p is self.points[0]:
+            return False
+        fold, det = _flips(p.fold, q.fold), _flips(p.det_sign, q.det_sign)
+        dn = abs(q.n_negative - p.n_negative)
+        # consistent: nothing, or one fold (dn = 1), or one crossing branch point (dn = 1);
+        # fold + det with dn = 0 is either a branch point at which sigma turns or a fold and
+        # a branch point in one step: bisected down to ds_resolve to tell them apart
+        return not ((dn == 0 and not (fold or det)) or (dn == 1 and fold != det))
+
+    def flagged(self, p, q):
+        """Whether the step p -> q contains a singular point (fold, branch point, index change)."""
+        return (_flips(p.fold, q.fold) or _flips(p.det_sign, q.det_sign)
+                or q.n_negative != p.n_negative)
 
     # --------------------------------------------------------------- accept
     def accept(self, p):
@@ -566,13 +817,13 @@ class _Tracer:
             w = (target - p.eta) / (q.eta - p.eta)
             res = self.newton((1 - w) * p.a + w * q.a, (1 - w) * p.sigma + w * q.sigma, target)
             if res.converged:
-                cands.append((abs(target - p.eta), res.a, res.sigma, target,
+                cands.append((w, res.a, res.sigma, target,
                               f"reached |eta| = eta_max = {s.eta_max:g}"))
         for bound in s.sigma_bounds:
             if math.isfinite(bound) and (p.sigma - bound) * (q.sigma - bound) <= 0 and q.sigma != p.sigma:
-                eta, sigma, a, _, ok, _ = self.locate(lambda a, sg, b=bound: sg - b, p, q)
-                if a is not None:
-                    cands.append((abs(eta - p.eta), a, sigma, eta,
+                loc = self.locate(lambda a, sg, b=bound: sg - b, p, q)
+                if loc.a is not None:
+                    cands.append((loc.theta, loc.a, loc.sigma, loc.eta,
                                   f"sigma reached the bound {bound:g} of sigma_bounds"))
         if not cands:
             if abs(q.eta) >= s.eta_max or not s.sigma_bounds[0] <= q.sigma <= s.sigma_bounds[1]:
@@ -653,36 +904,66 @@ def _switch(tr, p0, c, beta2):
     return None, f"branch switching failed: no equilibrium at |eta| >= ds_min ({last})"
 
 
-def _step(tr, p, prev, ds):
-    """One pseudo-arclength step from p; returns (point or None, ds used, reason)."""
+def _correct(tr, p, prev, ds):
+    """One corrector solve at arclength ``ds`` from p; returns (point or None, reason)."""
     s, n = tr.s, tr.n
-    cos_max = math.cos(s.max_tangent_angle)
-    last = ""
+    t = tr.unit(p.z - prev.z) if s.predictor == "secant" and prev is not None else p.tau
+    row, z0 = t * tr.weights, p.z
+
+    def residual(z):
+        return np.append(np.asarray(tr.d.gradient(z[:n], z[n]), float), row @ (z - z0) - ds)
+
+    def jacobian(z):
+        return np.vstack([np.column_stack([tr.hess(z[:n], z[n]), tr.gsig(z[:n])]), row])
+
+    z, _, reason, it, _ = _newton(residual, jacobian, z0 + ds * t, s.newton_tol, s.newton_max_iter,
+                                  polish=True)
+    if z is None:
+        return None, reason
+    tau = tr.tangent(z[:n], z[n], p.tau * tr.weights)
+    if tau is None:
+        return None, "singular tangent"
+    if tr.dot(tau, p.tau) < math.cos(s.max_tangent_angle):
+        return None, "tangent turned by more than max_tangent_angle"
+    return tr.make_point(z[:n], z[n], tr.d.amplitude(z[:n]), tau, it), reason
+
+
+def _step(tr, p, prev, ds):
+    """One pseudo-arclength step from p.
+
+    The step is halved after a failure.  A step that mixes singular points
+    (:meth:`_Tracer.ambiguous`) is bisected in ``ds`` until a sub-step holds
+    exactly one, or until the singular points are closer than ``ds_resolve``.
+
+    Returns ``(point or None, ds used, (next ds, resume ds) or None, reason)``.
+    """
+    s, last = tr.s, ""
     while ds >= s.ds_min:
-        t = p.tau
-        if s.predictor == "secant" and prev is not None:
-            t = tr.unit(p.z - prev.z)
-        row = t * tr.weights
-        z0 = p.z
-
-        def residual(z, row=row, z0=z0, ds=ds):
-            return np.append(np.asarray(tr.d.gradient(z[:n], z[n]), float), row @ (z - z0) - ds)
-
-        def jacobian(z, row=row):
-            return np.vstack([np.column_stack([tr.hess(z[:n], z[n]), tr.gsig(z[:n])]), row])
-
-        z, status, reason, it, _ = _newton(residual, jacobian, z0 + ds * t, s.newton_tol, s.newton_max_iter,
-                                        polish=True)
-        if z is not None:
-            tau = tr.tangent(z[:n], z[n], p.tau * tr.weights)
-            if tau is not None and tr.dot(tau, p.tau) >= cos_max:
-                return tr.make_point(z[:n], z[n], tr.d.amplitude(z[:n]), tau, it), ds, None
-            last = "tangent turned by more than max_tangent_angle" if tau is not None else "singular tangent"
-        else:
-            last = reason
+        q, last = _correct(tr, p, prev, ds)
+        if q is not None:
+            break
         ds *= s.shrink_factor
-    return None, ds, (f"step size fell below ds_min = {s.ds_min:g} at eta = {p.eta:.10g}, "
-                      f"sigma = {p.sigma:.10g} (last failure: {last})")
+    else:
+        return None, ds, None, (f"step size fell below ds_min = {s.ds_min:g} at eta = {p.eta:.10g}, "
+                                f"sigma = {p.sigma:.10g} (last failure: {last})")
+    res = min(s.ds_resolve, s.ds_max)
+    if ds <= 2 * res or not tr.ambiguous(p, q):
+        return q, ds, None, None
+    lo, hi, lo_q, hi_q = 0.0, ds, None, q
+    while hi - lo > res:
+        mid = 0.5 * (lo + hi)
+        qm, _ = _correct(tr, p, prev, mid)
+        if qm is None:
+            break
+        if tr.ambiguous(p, qm):
+            hi, hi_q = mid, qm
+        elif tr.flagged(p, qm):
+            return qm, mid, (ds, None), None        # exactly one singular point: keep going
+        else:
+            lo, lo_q = mid, qm
+    if lo_q is None:
+        return hi_q, hi, (ds, None), None
+    return lo_q, lo, (2.0 * (hi - lo), ds), None   # next: a short step across, then resume
 
 
 def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None):
@@ -729,6 +1010,7 @@ def _run(tr, p0, c, beta2):
     if p is None:
         return "failed", reason
     prev, ds, steps = None, min(abs(p.eta), tr.s.ds_max), 0
+    hint = resume = None
     while True:
         stop, why = tr.boundary(tr.points[-1], p)
         if stop is not None:
@@ -739,9 +1021,17 @@ def _run(tr, p0, c, beta2):
         steps += 1
         if steps >= tr.s.max_steps:
             return "completed", f"reached max_steps = {tr.s.max_steps}"
-        if p.newton_iter <= tr.s.fast_newton_iter:
+        if hint is not None:
+            ds = hint[0]
+            if hint[1] is not None:
+                resume = max(resume or 0.0, hint[1])
+        elif resume is not None:
+            ds, resume = resume, None
+        elif p.newton_iter <= tr.s.fast_newton_iter:
             ds = min(ds * tr.s.grow_factor, tr.s.ds_max)
-        q, ds, reason = _step(tr, p, prev, ds)
+        elif p.newton_iter > 2 * tr.s.fast_newton_iter:
+            ds = max(ds * tr.s.shrink_factor, tr.s.ds_min)
+        q, ds, hint, reason = _step(tr, p, prev, ds)
         if q is None:
             return "failed", reason
         prev, p = p, q

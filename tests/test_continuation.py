@@ -112,6 +112,61 @@ class Toy:
         return math.sqrt(self.b / (2 * self.c))
 
 
+class Loop:
+    """A closed branch through the bifurcation point (2 dof, eta = x, Z2 map x -> -x).
+
+    E = k h^2/2 + (s(y) - sigma) x^2/2 + psi(y), h = x^2 + (y - r)^2 - r^2,
+    s(y) = sigma_c - beta y, psi' = beta (2 r y - y^2)/2.  The bifurcated branch
+    is the circle h = 0 with sigma = s(y) (beta2 = -beta/r); it passes
+    through the symmetric point (0, 2r) at sigma = sigma_c - 2 beta r, a
+    pitchfork off the symmetric branch x = 0, y = 2r (sigma turns there), and
+    returns to the starting branch point.  It also crosses the branch
+    y = r + beta/(4k) (where dE/dy = 0 for all x) transversally at
+    x^2 = r^2 - (beta/(4k))^2.
+    """
+
+    def __init__(self, sigma_c=0.3, beta=0.5, r=0.4, k=1.0):
+        self.sc, self.beta, self.r, self.k = sigma_c, beta, r, k
+        self.size = 2
+        self.amplitude_vector = np.array([1.0, 0.0])
+
+    def h(self, x, y):
+        return x * x + (y - self.r) ** 2 - self.r ** 2
+
+    def energy(self, a, s):
+        x, y = a
+        return (0.5 * self.k * self.h(x, y) ** 2 + 0.5 * (self.sc - self.beta * y - s) * x * x
+                + 0.5 * self.beta * (self.r * y * y - y ** 3 / 3))
+
+    def gradient(self, a, s):
+        x, y = a
+        h, b, r = self.h(x, y), self.beta, self.r
+        return np.array([2 * self.k * h * x + (self.sc - b * y - s) * x,
+                         2 * self.k * h * (y - r) - 0.5 * b * x * x + 0.5 * b * (2 * r * y - y * y)])
+
+    def hessian(self, a, s):
+        x, y = a
+        h, k, r, b = self.h(x, y), self.k, self.r, self.beta
+        hxy = 4 * k * x * (y - r) - b * x
+        return np.array([[2 * k * h + 4 * k * x * x + self.sc - b * y - s, hxy],
+                         [hxy, 2 * k * h + 4 * k * (y - r) ** 2 + b * (r - y)]])
+
+    def gradient_sigma(self, a):
+        return np.array([-a[0], 0.0])
+
+    def amplitude(self, a):
+        return float(a[0])
+
+    def symmetry(self, a):
+        return np.array([-a[0], a[1]])
+
+    def sigma_c(self):
+        return self.sc
+
+    def pitchfork(self):
+        return SimpleNamespace(beta2=-self.beta / self.r)
+
+
 SETTINGS = ContinuationSettings(eta_max=1.1, sigma_bounds=(-1.0, 1.0))
 ETA_ELL = (0.25, math.sqrt(0.9375))   # sigma(eta) = 0.24140625 for b = c = 1, sigma_c = 0.3
 
@@ -131,11 +186,13 @@ def events(br, kind):
 
 
 # ---------------------------------------------------------------- the toy itself
-def test_toy_derivatives_match_finite_differences(toy):
+@pytest.mark.parametrize("problem", [Toy(xb=0.4), Toy(), Loop()], ids=["toy-xb", "toy", "loop"])
+def test_toy_derivatives_match_finite_differences(problem):
+    toy, n = problem, problem.size
     rng = np.random.default_rng(1)
     for _ in range(5):
-        a, s, h = 0.5 * rng.standard_normal(3), rng.uniform(-0.5, 0.5), 1e-6
-        eye = np.eye(3)
+        a, s, h = 0.5 * rng.standard_normal(n), rng.uniform(-0.5, 0.5), 1e-6
+        eye = np.eye(n)
         g_fd = [(toy.energy(a + h * e, s) - toy.energy(a - h * e, s)) / (2 * h) for e in eye]
         H_fd = np.array([(toy.gradient(a + h * e, s) - toy.gradient(a - h * e, s)) / (2 * h) for e in eye])
         gs_fd = (toy.gradient(a, s + h) - toy.gradient(a, s - h)) / (2 * h)
@@ -249,6 +306,42 @@ def test_progress_callback(toy):
     np.testing.assert_array_equal([c[2] for c in calls], br.sigma)
 
 
+def test_fold_next_to_branch_point_is_resolved():
+    """Fold at 1/sqrt(2) and branch point at 0.70 fall in one default step; bisection separates them."""
+    toy = Toy(xb=0.70)
+    br = trace_branch(toy, SETTINGS)
+    assert br.status == "completed"
+    bif, fold = events(br, "bifurcation")[1:], events(br, "fold")
+    assert len(bif) == 1 and len(fold) == 1 and len(events(br, "stability")) == 2
+    assert bif[0].converged and abs(bif[0].eta - 0.70) < 1e-8
+    assert fold[0].converged and abs(fold[0].eta - math.sqrt(0.5)) < 1e-8
+    np.testing.assert_allclose(br.sigma, toy.sigma_exact(br.eta), atol=1e-12)
+
+
+def test_closed_loop_through_symmetric_branch_point():
+    loop = Loop()
+    br = trace_branch(loop, SETTINGS.replace(max_steps=60))
+    x, y = br.solutions.T
+    np.testing.assert_allclose(loop.h(x, y), 0.0, atol=1e-13)          # on the circle
+    np.testing.assert_allclose(br.sigma, loop.sc - loop.beta * y, atol=1e-13)
+    assert not events(br, "fold")                 # sigma turns only at branch points here
+    bifs = events(br, "bifurcation")[1:]
+    apex = [e for e in bifs if abs(e.eta) < 0.1]
+    # the symmetric point (0, 2r) and the return through (0, 0): exact
+    assert [round(e.sigma, 6) for e in apex][:3] == [-0.1, 0.3, -0.1]
+    for e in apex:
+        assert e.converged and abs(e.eta) < 1e-10
+        expected = loop.sc if abs(e.sigma - loop.sc) < 0.01 else loop.sc - 2 * loop.beta * loop.r
+        assert abs(e.sigma - expected) < 1e-10
+    # the transversal crossing with y = r + beta/(4k): found; located only to the conditioning limit
+    xb = math.sqrt(loop.r ** 2 - (loop.beta / (4 * loop.k)) ** 2)
+    cross = [e for e in bifs if abs(e.eta) > 0.1]
+    assert len(cross) >= 3
+    for e in cross:
+        assert abs(abs(e.eta) - xb) < 1e-5
+        assert e.converged or "ill-conditioned" in e.message or "Newton failed" in e.message
+
+
 # ------------------------------------------------------------------------ stops
 def test_sigma_bound_located_exactly(toy):
     br = trace_branch(toy, SETTINGS.replace(sigma_bounds=(0.1, 0.35)))
@@ -274,6 +367,25 @@ def test_nan_gradient_ends_branch_with_stop_event():
     assert np.all(np.abs(br.eta) <= 0.5) and br.eta[-1] > 0.5 - 1e-6
     for a, s in zip(br.solutions, br.sigma):
         assert np.max(np.abs(toy.gradient(a, s))) <= SETTINGS.newton_tol
+    np.testing.assert_allclose(br.sigma, toy.sigma_exact(br.eta), atol=1e-12)
+
+
+class DomainToy(Toy):
+    """Raises ValueError outside |x| <= 0.5, like a discretization outside mu > 0."""
+
+    def gradient(self, a, s):
+        if abs(self.u(a)[0]) > 0.5:
+            raise ValueError("mu <= 0 on the grid")
+        return super().gradient(a, s)
+
+
+def test_domain_errors_end_branch_cleanly():
+    toy = DomainToy()
+    res = newton_equilibrium(toy, toy.a_exact(0.6), 0.0, eta=0.6)
+    assert res.status == "domain" and "mu <= 0" in res.reason and res.a is None
+    br = trace_branch(toy, SETTINGS)
+    assert br.status == "failed" and "could not be evaluated" in br.stop_reason
+    assert np.all(np.abs(br.eta) <= 0.5) and br.eta[-1] > 0.5 - 1e-6
     np.testing.assert_allclose(br.sigma, toy.sigma_exact(br.eta), atol=1e-12)
 
 
@@ -335,7 +447,8 @@ def test_newton_failures_give_no_numbers(toy):
     (dict(sigma_bounds=(0.0,)), "sigma_bounds"), (dict(shrink_factor=1.0), "shrink_factor"),
     (dict(grow_factor=0.9), "grow_factor"), (dict(newton_tol=float("nan")), "newton_tol"),
     (dict(eta_max=-1.0), "eta_max"), (dict(max_tangent_angle=4.0), "max_tangent_angle"),
-    (dict(predictor="euler"), "predictor"), (dict(sigma_weight=0.0), "sigma_weight")])
+    (dict(predictor="euler"), "predictor"), (dict(sigma_weight=0.0), "sigma_weight"),
+    (dict(ds_resolve=1e-9), "ds_resolve")])
 def test_bad_settings_raise(changes, name):
     with pytest.raises(ValueError, match=name):
         ContinuationSettings(**changes)
