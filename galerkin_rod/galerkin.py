@@ -30,7 +30,6 @@ sigma H1`` whose singular points are the critical imbalances of section 3:
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import NamedTuple
@@ -56,12 +55,13 @@ __all__ = [
 
 #: Default number of Fourier modes per field.  The straight-state quantities
 #: of issue 3 (sigma_c, u_c, the pitchfork coefficients) are exact for any
-#: ``n_modes >= 2``; 16 resolves the primary branch well into the
-#: nonlinear regime (validation/convergence_modes.py, docs/galerkin.md).
+#: ``n_modes >= 2``; 16 resolves sigma(eta) on the primary branch to
+#: <= 3e-8 for eta <= 0.10 at the canonical parameters
+#: (validation/convergence_modes.py, docs/galerkin.md).
 DEFAULT_N_MODES = 16
 #: ``transform="auto"`` uses the FFT route for ``n_modes >= FFT_CROSSOVER_N``
 #: (measured by benchmarks/bench_transforms.py; see docs/galerkin.md).
-FFT_CROSSOVER_N = 48
+FFT_CROSSOVER_N = 32
 TRANSFORMS = ("auto", "dense", "fft")
 
 # slots of w: 0 = mu, 1 = p = mu', 2 = q = theta'
@@ -412,9 +412,6 @@ class GalerkinRod:
         """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""
         return self.hessian(a, 0.0, sigma_part=True)
 
-    def _directional(self, u, name):
-        return self._grid(u, name)
-
     def d3(self, a, sigma, u, v):
         """The vector ``d^3 E(a, sigma)[u, v, .]`` (eq. (d3E) at a = 0).
 
@@ -422,14 +419,14 @@ class GalerkinRod:
         """
         sigma = _check_sigma(sigma)
         T = self.density.tensor(*self._args(a), sigma, 3)
-        zu, zv = self._directional(u, "u"), self._directional(v, "v")
+        zu, zv = self._grid(u, "u"), self._grid(v, "v")
         return self._load(np.einsum("ijkm,im,jm->km", T, zu, zv))
 
     def d4(self, a, sigma, u, v, w, z):
         """The number ``d^4 E(a, sigma)[u, v, w, z]`` (eq. (d4E) at a = 0)."""
         sigma = _check_sigma(sigma)
         T = self.density.tensor(*self._args(a), sigma, 4)
-        zs = [self._directional(c, n) for c, n in ((u, "u"), (v, "v"), (w, "w"), (z, "z"))]
+        zs = [self._grid(c, n) for c, n in ((u, "u"), (v, "v"), (w, "w"), (z, "z"))]
         return float(np.einsum("ijklm,im,jm,km,lm,m->", T, *zs, self._ops.w))
 
     # -- inner products, amplitude, symmetry ------------------------------------

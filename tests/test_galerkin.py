@@ -11,6 +11,12 @@ from galerkin_rod import CANONICAL, Params, critical_mode, critical_values, mu0,
 from galerkin_rod.galerkin import GalerkinRod
 from strategies import params
 
+
+def _examples(fraction):
+    """A fraction of the active hypothesis profile's max_examples (so that
+    HYPOTHESIS_PROFILE=thorough scales these tests up too)."""
+    return max(3, int(settings.default.max_examples * fraction))
+
 SURFACES = ("truncated", "exact")
 TRANSFORMS = ("dense", "fft")
 
@@ -48,7 +54,7 @@ def test_gradient_and_hessian_vs_finite_differences(surface, transform):
 
 @pytest.mark.parametrize("surface", SURFACES)
 @given(n=st.integers(1, 20), seed=st.integers(0, 10**6))
-@settings(max_examples=10)
+@settings(max_examples=_examples(0.4))
 def test_dense_and_fft_transforms_agree(surface, n, seed):
     dense = GalerkinRod(CANONICAL, n, surface=surface, transform="dense")
     fft = GalerkinRod(CANONICAL, n, surface=surface, transform="fft")
@@ -193,7 +199,7 @@ def test_sigma_c_canonical():
 
 
 @given(params())
-@settings(max_examples=15)
+@settings(max_examples=_examples(0.6))
 def test_spectrum_legendre_equals_critical_values(p):
     sp = GalerkinRod(p, 2).spectrum(4)
     assert sp.converged, sp.reason
@@ -212,8 +218,18 @@ def test_spectrum_canonical_numbers():
 
 
 def test_fourier_pencil_2kpi_exact_secsol_first_order():
-    """Periodic modes are in the Fourier span (exact); the secsol modes have
-    theta'(0) != theta'(1) and converge like 1/N (docs/galerkin.md)."""
+    """Periodic modes are in the Fourier span (exact); the secsol modes are
+    Z2-even with xi'(1) = -xi'(0) != 0, so their periodic extension has a kink
+    in xi and the Fourier pencil converges like 1/N (docs/galerkin.md)."""
+    sp = GalerkinRod(CANONICAL, 2).spectrum(4)
+    b, n = sp.basis, sp.basis.dim
+    for v, fam in zip(sp.modes, sp.family):
+        dxi, dth = b.vandermonde([0.0, 1.0], 1) @ v[:n], b.vandermonde([0.0, 1.0], 1) @ v[n:]
+        assert dth[1] == pytest.approx(dth[0], rel=1e-9, abs=1e-9)
+        if fam == "secsol":
+            assert dxi[1] == pytest.approx(-dxi[0], rel=1e-9) and abs(dxi[0]) > 0.1
+        else:
+            assert dxi[1] == pytest.approx(dxi[0], rel=1e-9)
     ref = np.array([c.sigma for c in critical_values(CANONICAL, 4)])
     err = {}
     for n in (8, 16, 32):

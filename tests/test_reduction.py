@@ -10,13 +10,19 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
 
 from galerkin_rod import CANONICAL
 from galerkin_rod.galerkin import GalerkinRod
 from galerkin_rod.pitchfork import Pitchfork
 from galerkin_rod.reduction import modal_pitchfork
 from strategies import params
+
+
+def _examples(fraction):
+    """A fraction of the active hypothesis profile's max_examples (so that
+    HYPOTHESIS_PROFILE=thorough scales these tests up too)."""
+    return max(3, int(settings.default.max_examples * fraction))
 
 PI = math.pi
 
@@ -39,7 +45,7 @@ def _paper_constants(rod, pf):
 
 
 @given(params())
-@settings(max_examples=15)
+@settings(max_examples=_examples(0.6))
 def test_f_eta_beta_d3ccc_and_d4_match_section_4(p):
     rod = GalerkinRod(p, 2)
     pf = rod.pitchfork()
@@ -49,12 +55,12 @@ def test_f_eta_beta_d3ccc_and_d4_match_section_4(p):
     assert abs(pf.d3_ccc) <= 1e-12 * abs(pf.d3)                                     # eq. (b1)
     c = _paper_constants(rod, pf)
     d4 = 3 / 8 * c["B1"] + 9 * PI**2 * k**2 * c["B2"] + 12 * PI**3 * k * c["B3"]    # eq. (d4E)
-    assert pf.d4 == pytest.approx(d4, rel=1e-9, abs=1e-11 * c["B1"])
+    assert pf.d4 == pytest.approx(d4, rel=1e-9, abs=1e-11 * abs(c["B1"]))
     assert pf.beta2 == pytest.approx(-(pf.d4 + 3 * pf.d3) / (3 * pf.f_eta_beta), rel=1e-14)
 
 
 @given(params())
-@settings(max_examples=15)
+@settings(max_examples=_examples(0.6))
 def test_correction_solves_strong_form_of_vaa(p):
     """u~_etaeta = (Upsilon . (cos 2pi x, cos 4pi x, 1), Psi . (sin 2pi x, sin 4pi x))
     satisfies system (d2d3) of appendix B and gives d3 by direct integration."""
@@ -99,7 +105,7 @@ def test_correction_orthogonal_and_in_span(surface):
 
 @pytest.mark.parametrize("surface", ["truncated", "exact"])
 @given(p=params())
-@settings(max_examples=5)
+@settings(max_examples=_examples(0.2))
 def test_independent_of_n_modes(surface, p):
     ref = GalerkinRod(p, 2, surface=surface).pitchfork()
     for n in (3, 7, 16):
