@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings as hsettings, strategies as st
 
 from galerkin_rod import EnergyDensity, Params
-from galerkin_rod.shapes import Shape, cumulative_integral, deformed_shape
+from galerkin_rod.shapes import cumulative_integral, deformed_shape
 
 TWO_PI = 2 * math.pi
 
