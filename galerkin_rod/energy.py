@@ -88,6 +88,59 @@ class _Poly:
         return out
 
 
+class _PolySet:
+    """Several polynomials evaluated together on one table of shared monomials.
+
+    ``rows[r] = sum_t C[r, t] mu^k_t p^i_t q^j_t`` for the union of the
+    monomials of all polynomials: one power table, one matrix product.
+    """
+
+    __slots__ = ("exps", "C")
+
+    def __init__(self, polys):
+        exps = sorted({tuple(e) for poly in polys for e in poly.e})
+        col = {e: t for t, e in enumerate(exps)}
+        C = np.zeros((len(polys), len(exps)))
+        for r, poly in enumerate(polys):
+            for c, e in zip(poly.c, poly.e):
+                C[r, col[tuple(e)]] += c
+        self.exps, self.C = exps, C
+
+    def monomials(self, mu, p, q):
+        """Matrix of the union monomials, shape ``(n_monomials, size)``."""
+        mu, p, q = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(mu, p, q))
+        pw = {0: np.ones_like(mu), 1: mu}
+        inv = None
+        pp, qq = {0: None, 1: p}, {0: None, 1: q}
+        B = np.empty((len(self.exps), mu.size))
+        for t, (k, i, j) in enumerate(self.exps):
+            if k not in pw:
+                if k < 0:
+                    if inv is None:
+                        inv = 1.0 / mu
+                        pw[-1] = inv
+                    kk = -1
+                    while kk > k:
+                        pw[kk - 1] = pw[kk] * inv
+                        kk -= 1
+                else:
+                    kk = max(e for e in pw if e >= 0)
+                    while kk < k:
+                        pw[kk + 1] = pw[kk] * mu
+                        kk += 1
+            row = pw[k]
+            if i:
+                if i not in pp:
+                    pp[i] = p**i
+                row = row * pp[i]
+            if j:
+                if j not in qq:
+                    qq[j] = q**j
+                row = row * qq[j]
+            B[t] = row
+        return B
+
+
 def _bulk_terms(params):
     e, a = params.eps, params.alpha
     A = 4.0 - 3.0 * a
@@ -218,6 +271,37 @@ class EnergyDensity:
             return 0.5 * g * (sp - sm)
         return self._dpoly("_w0", index)(mu, p, q) + 0.5 * g * ((1.0 + sigma) * sp + (1.0 - sigma) * sm)
 
+    def _polyset(self, which, indices):
+        key = ("set", which, indices)
+        ps = self._cache.get(key)
+        if ps is None:
+            ps = _PolySet([self._dpoly(which, ix) for ix in indices])
+            self._cache[key] = ps
+        return ps
+
+    def partials(self, mu, p, q, sigma, indices, sigma_part=False):
+        """Several partial derivatives at once, stacked: shape ``(len(indices),) + shape``.
+
+        Same values as :meth:`partial` for each multi-index, computed from one
+        shared table of monomials (the hot path of the Galerkin gradient and
+        Hessian).
+        """
+        indices = tuple(tuple(sorted(ix)) for ix in indices)
+        shape = np.broadcast(np.asarray(mu), np.asarray(p), np.asarray(q)).shape
+        if self.surface == "truncated":
+            s0, s1 = self._polyset("_w0", indices), self._polyset("_w1", indices)
+            key = ("union", indices)
+            both = self._cache.get(key)
+            if both is None:
+                both = _PolySet([self._dpoly(w_, ix) for w_ in ("_w0", "_w1") for ix in indices])
+                self._cache[key] = both
+            B = both.monomials(mu, p, q)
+            n = len(indices)
+            C = both.C[n:] if sigma_part else both.C[:n] + sigma * both.C[n:]
+            return (C @ B).reshape((n,) + shape)
+        return np.array([self.partial(mu, p, q, sigma, ix, sigma_part) for ix in indices]).reshape(
+            (len(indices),) + shape)
+
     def __call__(self, mu, p, q, sigma):
         """``w(mu, p, q; sigma)``."""
         return self.partial(mu, p, q, sigma, ())
@@ -229,8 +313,9 @@ class EnergyDensity:
         """
         shape = np.broadcast(np.asarray(mu), np.asarray(p), np.asarray(q)).shape
         out = np.empty((3,) * order + shape)
-        for index in itertools.combinations_with_replacement(range(3), order):
-            val = self.partial(mu, p, q, sigma, index, sigma_part)
+        indices = tuple(itertools.combinations_with_replacement(range(3), order))
+        vals = self.partials(mu, p, q, sigma, indices, sigma_part)
+        for index, val in zip(indices, vals):
             for perm in set(itertools.permutations(index)):
                 out[perm] = val
         return out

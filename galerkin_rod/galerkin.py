@@ -356,10 +356,10 @@ class GalerkinRod:
         return float(self._ops.w @ self.density(mu, p, q, sigma))
 
     def _partials1(self, mu, p, q, sigma, sigma_part):
-        return np.array([self.density.partial(mu, p, q, sigma, (i,), sigma_part) for i in range(3)])
+        return self.density.partials(mu, p, q, sigma, ((0,), (1,), (2,)), sigma_part)
 
     def _partials2(self, mu, p, q, sigma, sigma_part):
-        return np.array([self.density.partial(mu, p, q, sigma, ij, sigma_part) for ij in _PAIRS])
+        return self.density.partials(mu, p, q, sigma, _PAIRS, sigma_part)
 
     def _load(self, r):
         if self.transform == "fft":

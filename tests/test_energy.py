@@ -134,3 +134,17 @@ def test_bad_arguments():
         EnergyDensity(Params(0.1, 0.2, 5.0), "curved")
     with pytest.raises(TypeError):
         EnergyDensity((0.1, 0.2, 5.0))
+
+
+@pytest.mark.parametrize("surface", SURF)
+def test_batched_partials_equal_single(surface):
+    """The shared-monomial fast path gives the same numbers as one partial at a time."""
+    rng = np.random.default_rng(7)
+    w = EnergyDensity(Params(0.1, 0.2, 5.0), surface)
+    z = _states(rng, 40, 3.56)
+    idx = [(0,), (1,), (2,), (0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2), (1, 1, 2), (0, 0, 0, 0)]
+    for sp in (False, True):
+        got = w.partials(*z, 0.27, idx, sp)
+        for g, ix in zip(got, idx):
+            ref = w.partial(*z, 0.27, ix, sp)
+            assert np.allclose(g, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
