@@ -103,6 +103,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
 from .params import check_scalar
 
@@ -404,6 +405,7 @@ def _amplitude_vector(d):
     return np.asarray(ell() if callable(ell) else ell, dtype=float)
 
 
+@single_threaded_blas
 def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polish=False):
     """Solve ``gradient(a, sigma) = 0`` at fixed amplitude ``eta`` (or fixed sigma).
 
@@ -966,7 +968,8 @@ def _step(tr, p, prev, ds):
     return lo_q, lo, (2.0 * (hi - lo), ds), None   # next: a short step across, then resume
 
 
-def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None):
+@single_threaded_blas
+def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, stop_at=()):
     """Trace the branch bifurcating from the trivial solution at sigma_c.
 
     Parameters
@@ -979,6 +982,10 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None):
         Called after each accepted point (e.g. for a CLI progress bar).
     sigma_c : float, optional
         Guess for sigma_c overriding ``d.sigma_c()``.
+    stop_at : iterable of str
+        Event kinds that end the branch once located (e.g. ``("ellipticity",)``:
+        past it the continuum problem is ill-posed).  The branch then ends at
+        the located event point, with status ``"completed"``.
 
     Returns
     -------
@@ -997,15 +1004,33 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None):
         raise ValueError(f"settings must be a ContinuationSettings, not {type(settings).__name__}")
     if direction not in (1, -1):
         raise ValueError(f"direction = {direction!r} must be +1 or -1")
+    stop_at = tuple(stop_at)
     tr = _Tracer(d, settings, int(direction), progress)
+    unknown = [k for k in stop_at if k not in tr.funcs and k not in EVENT_KINDS]
+    if unknown:
+        raise ValueError(f"stop_at = {stop_at!r} names unknown event kinds {unknown}; "
+                         f"known: {sorted(set(tr.funcs) | set(EVENT_KINDS))}")
     p0, c, beta2, msg, ok = _start(tr, sigma_c)
     tr.accept(p0)
     tr.events.append(Event("bifurcation", 0.0, p0.sigma, msg, (0.0, 0.0), ok, p0.a, 0))
-    status, reason = _run(tr, p0, c, beta2)
+    status, reason = _run(tr, p0, c, beta2, stop_at)
     return _to_branch(tr, status, reason, p0.sigma, beta2, c)
 
 
-def _run(tr, p0, c, beta2):
+def _stop_event(tr, n_before, stop_at):
+    """If a stop_at event was located on the last step: end the branch on it."""
+    for i, ev in enumerate(tr.events[n_before:], start=n_before):
+        if ev.kind in stop_at and ev.a is not None and np.isfinite(ev.eta):
+            last = tr.points.pop()
+            del tr.events[i + 1:]            # events past the stop point are not on the branch
+            tau = tr.tangent(ev.a, ev.sigma, last.tau * tr.weights)
+            tr.points.append(tr.make_point(ev.a, ev.sigma, ev.eta, tau))
+            return (f"stopped at the {ev.kind!r} event (stop_at) at eta = {ev.eta:.12g}, "
+                    f"sigma = {ev.sigma:.12g}")
+    return None
+
+
+def _run(tr, p0, c, beta2, stop_at=()):
     p, reason = _switch(tr, p0, c, beta2)
     if p is None:
         return "failed", reason
@@ -1017,7 +1042,12 @@ def _run(tr, p0, c, beta2):
             if stop is not tr.points[-1]:
                 tr.accept(stop)
             return ("completed" if why.startswith(("reached", "sigma reached")) else "failed"), why
+        n_before = len(tr.events)
         tr.accept(p)
+        if stop_at:
+            why = _stop_event(tr, n_before, stop_at)
+            if why is not None:
+                return "completed", why
         steps += 1
         if steps >= tr.s.max_steps:
             return "completed", f"reached max_steps = {tr.s.max_steps}"

@@ -346,6 +346,24 @@ class EnergyDensity:
         L = self.legendre(mu, p, q, sigma)
         return L[0, 0] * L[1, 1] - L[0, 1] ** 2
 
+    def legendre_margin(self, mu, p, q, sigma):
+        """Normalised Legendre test ``det L / (|w_pp| w_qq)``; <= 0 where ellipticity fails.
+
+        Equals ``1 - w_pq^2 / (w_pp w_qq)`` while ``w_pp > 0``; negative as soon
+        as the 2x2 Legendre matrix of w in (mu', theta') is not positive
+        definite (``w_qq > 0`` in both surface models away from creases).
+        """
+        L = self.legendre(mu, p, q, sigma)
+        return (L[0, 0] * L[1, 1] - L[0, 1] ** 2) / (np.abs(L[0, 0]) * L[1, 1])
+
+    def crease_margin(self, mu, q):
+        """``1 - (eps/2) mu^2 |q|``: the smaller of det F on the apical and basal faces.
+
+        ``det F = 1 -+ x2 mu^2 theta'`` at ``x2 = -+ h/2`` (section 2.1 with
+        ``lambda mu = 1``); a face fibre reaches zero length where this is 0.
+        """
+        return 1.0 - 0.5 * self.params.eps * mu**2 * np.abs(q)
+
     def fibre_stretch(self, mu, q):
         """Axial stretches of the apical and basal fibres (reduced by mu').
 

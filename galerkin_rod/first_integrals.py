@@ -71,7 +71,8 @@ class Orbit:
     crease_margin : float
         ``min over the orbit of 1 - (eps/2) mu^2 |theta'|`` (0 at a crease).
     legendre_margin : float
-        ``min over the orbit of det L / (w_pp w_qq)`` (0 where ellipticity fails).
+        ``min over the orbit of det L / (|w_pp| w_qq)`` (0 where ellipticity fails;
+        :meth:`galerkin_rod.energy.EnergyDensity.legendre_margin`).
     """
 
     mu_min: float
@@ -217,11 +218,10 @@ class FirstIntegralRod:
 
     # -- event test functions on the orbit ---------------------------------------
     def _crease_fn(self, mu, p, q, sigma):
-        return 1.0 - 0.5 * self.params.eps * mu**2 * np.abs(q)
+        return self.w.crease_margin(mu, q)
 
     def _legendre_fn(self, mu, p, q, sigma):
-        L = self.w.legendre(mu, p, q, sigma)
-        return (L[0, 0] * L[1, 1] - L[0, 1] ** 2) / (L[0, 0] * L[1, 1])
+        return self.w.legendre_margin(mu, p, q, sigma)
 
     def fields_at(self, orb, phi):
         """(mu, p, q) at arbitrary orbit angles, by trigonometric interpolation of v."""

@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
 from .energy import EnergyDensity
@@ -66,6 +67,7 @@ TRANSFORMS = ("auto", "dense", "fft")
 
 # slots of w: 0 = mu, 1 = p = mu', 2 = q = theta'
 _PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
+_FIRST = ((0,), (1,), (2,))
 
 
 class RodFields(NamedTuple):
@@ -304,6 +306,8 @@ class GalerkinRod:
         self._ops = _DenseOperators(self.basis)
         self._gram = _block_gram(self.basis)
         self._signs = _symmetry_signs(self.basis)
+        self._last_partials = None
+        self._last_fields = None
 
     def __repr__(self):
         return (f"GalerkinRod({self.params!r}, n_modes={self.n_modes}, surface={self.surface!r}, "
@@ -355,11 +359,20 @@ class GalerkinRod:
         mu, p, q = self._args(a)
         return float(self._ops.w @ self.density(mu, p, q, sigma))
 
-    def _partials1(self, mu, p, q, sigma, sigma_part):
-        return self.density.partials(mu, p, q, sigma, ((0,), (1,), (2,)), sigma_part)
+    def _partials12(self, a, sigma, sigma_part):
+        """First and second partials of w on the grid for state ``a`` (one evaluation).
 
-    def _partials2(self, mu, p, q, sigma, sigma_part):
-        return self.density.partials(mu, p, q, sigma, _PAIRS, sigma_part)
+        The last result is cached: continuation asks for the gradient and the
+        Hessian at the same point one after the other.
+        """
+        a = self._check_a(a)
+        key = (a.tobytes(), float(sigma), bool(sigma_part))
+        if self._last_partials is not None and self._last_partials[0] == key:
+            return self._last_partials[1]
+        d = self.density.partials(*self._args(a), sigma, _FIRST + _PAIRS, sigma_part)
+        out = (d[:3], d[3:])
+        self._last_partials = (key, out)
+        return out
 
     def _load(self, r):
         if self.transform == "fft":
@@ -390,19 +403,18 @@ class GalerkinRod:
         ``sigma_part=True`` gives the gradient of ``E_sigma = dE/dsigma``.
         """
         sigma = _check_sigma(sigma)
-        return self._load(self._partials1(*self._args(a), sigma, sigma_part))
+        return self._load(self._partials12(a, sigma, sigma_part)[0])
 
     def hessian(self, a, sigma, sigma_part=False):
         """``d^2E/da^2`` (``4N x 4N``, symmetric): ``sum_ij B_i^T W diag(d2w_ij) B_j``."""
         sigma = _check_sigma(sigma)
-        return self._bilinear(self._partials2(*self._args(a), sigma, sigma_part))
+        return self._bilinear(self._partials12(a, sigma, sigma_part)[1])
 
     def gradient_hessian(self, a, sigma):
         """``(gradient(a, sigma), hessian(a, sigma))`` sharing one field evaluation."""
         sigma = _check_sigma(sigma)
-        args = self._args(a)
-        return (self._load(self._partials1(*args, sigma, False)),
-                self._bilinear(self._partials2(*args, sigma, False)))
+        d1, d2 = self._partials12(a, sigma, False)
+        return self._load(d1), self._bilinear(d2)
 
     def gradient_sigma(self, a):
         """``d/dsigma`` of the gradient (E is affine in sigma)."""
@@ -458,6 +470,7 @@ class GalerkinRod:
         return straight_pencil(self.density, self.mu0, self.basis)
 
     @cached_property
+    @single_threaded_blas
     def _critical(self):
         H0, H1 = self.straight_pencil()
         sp = pencil_spectrum(H0, H1, self.basis, 1)
@@ -486,6 +499,7 @@ class GalerkinRod:
         """``kappa`` of eq. (K) read off the modal null vector."""
         return float(self._critical[1][self.basis.dim + self.n_modes])
 
+    @single_threaded_blas
     def spectrum(self, n=4, basis="legendre", n_basis=None):
         """The ``n`` smallest positive critical imbalances of the straight state.
 
@@ -524,8 +538,115 @@ class GalerkinRod:
         sp = out[0]
         return PencilSpectrum(sp.sigma, sp.family, sp.parity, sp.modes, sp.basis, err, ok, reason)
 
+    @single_threaded_blas
     def pitchfork(self):
         """Lyapunov-Schmidt coefficients at sigma_c; see
         :func:`galerkin_rod.reduction.modal_pitchfork`."""
         from .reduction import modal_pitchfork
         return modal_pitchfork(self)
+
+    # -- issue 4: events, equilibria and the branch ---------------------------------
+    def _grid_fields(self, a):
+        """``fields(a)`` on the quadrature grid, cached for the last state."""
+        a = self._check_a(a)
+        key = a.tobytes()
+        if self._last_fields is None or self._last_fields[0] != key:
+            self._last_fields = (key, self.fields(a))
+        return self._last_fields[1]
+
+    def _orbit_min(self, a, fn):
+        """Minimum over x in [0, 1] of ``fn(mu, mu', theta')`` for the state ``a``.
+
+        Grid minimum on the quadrature grid, refined by Brent's method on the
+        trigonometric interpolant (the modal fields are exact there) in the
+        two neighbouring cells.  At a minimum the value is insensitive to the
+        abscissa (error ~ f'' dx^2 / 2), so ``xatol = 1e-9`` reaches rounding.
+        """
+        f = self._grid_fields(a)
+        vals = fn(f.mu, f.mu_x, f.theta_x)
+        j = int(np.argmin(vals))
+        h = 1.0 / vals.size
+
+        def g(x):
+            r = self.fields(a, np.array([x]))
+            return float(fn(r.mu, r.mu_x, r.theta_x)[0])
+
+        from scipy.optimize import minimize_scalar
+        res = minimize_scalar(g, bounds=(f.x[j] - h, f.x[j] + h), method="bounded",
+                              options={"xatol": 1e-9})
+        return float(min(res.fun, vals[j]))
+
+    def crease_margin(self, a, sigma=None):
+        """``min_x 1 - (eps/2) mu^2 |theta'|``: zero when a face fibre reaches zero length.
+
+        ``det F`` on the apical/basal face (section 2.1); see
+        :meth:`galerkin_rod.energy.EnergyDensity.crease_margin`.
+        """
+        return self._orbit_min(a, lambda mu, p, q: self.density.crease_margin(mu, q))
+
+    def legendre_margin(self, a, sigma):
+        """``min_x det L / (|w_pp| w_qq)``: zero where ellipticity is lost.
+
+        ``L`` is the Legendre matrix of w in (mu', theta'); past its first
+        zero the continuum problem is ill-posed (see ``docs/branch.md``).
+        """
+        return self._orbit_min(a, lambda mu, p, q: self.density.legendre_margin(mu, p, q, sigma))
+
+    def event_functions(self):
+        """Test functions of the ``crease`` and ``ellipticity`` events (continuation protocol)."""
+        return {"crease": self.crease_margin, "ellipticity": self.legendre_margin}
+
+    @single_threaded_blas
+    def equilibrium(self, eta, **kwargs):
+        """Equilibrium on the bifurcated branch at the Lyapunov-Schmidt amplitude ``eta``.
+
+        ``eta = <u, u_c> / <u_c, u_c>`` with ``u = (mu - mu0, theta)`` and
+        ``u_c = (sin 2 pi x, kappa (1 - cos 2 pi x))``.  See
+        :func:`galerkin_rod.equilibrium.solve_equilibrium` (keyword arguments
+        ``step``, ``tol``, ``max_iter``).
+
+        Returns
+        -------
+        Equilibrium
+            ``sigma``, ``eta``, ``a`` and ``mu(x)``, ``theta(x)`` on any grid.
+
+        Raises
+        ------
+        EquilibriumError
+            If Newton fails (status and reason attached).
+        """
+        from .equilibrium import solve_equilibrium
+        return solve_equilibrium(self, eta, **kwargs)
+
+    def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
+               direction=+1, progress=None, **changes):
+        """Trace the bifurcated branch from sigma_c by pseudo-arclength continuation.
+
+        Parameters
+        ----------
+        eta_max : float
+            Stop at ``|eta| = eta_max`` (located exactly).
+        max_steps : int
+            Maximum number of continuation steps.
+        settings : ContinuationSettings, optional
+            Full settings; ``eta_max``, ``max_steps`` and any ``changes``
+            (field names of :class:`~galerkin_rod.continuation.ContinuationSettings`)
+            override it.
+        stop_at : tuple of str
+            Event kinds that end the branch (default: the ``ellipticity``
+            event, past which the continuum problem is ill-posed).  Use
+            ``()`` to continue the discrete problem beyond it.
+        direction : {+1, -1}
+            Half-branch (sign of eta).
+        progress : callable(step, eta, sigma), optional
+
+        Returns
+        -------
+        Branch
+            Events ``bifurcation``, ``crease``, ``ellipticity``, ``fold``,
+            ``stability``, ``stop``; see :func:`galerkin_rod.continuation.trace_branch`.
+        """
+        from .continuation import ContinuationSettings, trace_branch
+        base = ContinuationSettings() if settings is None else settings
+        s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
+        return trace_branch(self, s, direction=direction, progress=progress, stop_at=stop_at)

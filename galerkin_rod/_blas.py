@@ -1,0 +1,40 @@
+"""Run the library's small dense linear algebra on one BLAS thread.
+
+The Newton, tangent and eigenvalue problems of this library are small (tens
+to a few hundred unknowns).  Multithreaded OpenBLAS makes them dramatically
+slower on a shared 2-core machine: a 129 x 129 ``numpy.linalg.solve`` took
+8.7 ms with the default threads and 0.11 ms with one thread, measured side by
+side (``benchmarks/bench_blas_threads.py``).  That measured factor is why
+``threadpoolctl`` is a core dependency; without it the decorator is a no-op.
+"""
+from __future__ import annotations
+
+import functools
+
+try:  # pragma: no cover - exercised when threadpoolctl is installed
+    from threadpoolctl import ThreadpoolController
+except ImportError:  # pragma: no cover
+    ThreadpoolController = None
+
+_CONTROLLER = None
+
+
+def _controller():
+    global _CONTROLLER
+    if _CONTROLLER is None and ThreadpoolController is not None:
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER
+
+
+def single_threaded_blas(func):
+    """Decorator: call ``func`` with BLAS limited to one thread (re-entrant)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        c = _controller()
+        if c is None:
+            return func(*args, **kwargs)
+        with c.limit(limits=1, user_api="blas"):
+            return func(*args, **kwargs)
+
+    return wrapper

@@ -1,0 +1,144 @@
+"""Equilibria on the bifurcated branch at a prescribed amplitude eta.
+
+Works on any discretization of the continuation protocol
+(:mod:`galerkin_rod.continuation`) that also provides ``fields(a, x)``
+(returning ``mu``, ``mu_x``, ``theta``, ``theta_x`` on points ``x``), e.g.
+:class:`galerkin_rod.galerkin.GalerkinRod`.
+
+The amplitude is the paper's Lyapunov-Schmidt coordinate (decomposition
+(decomp)): ``eta = <u, u_c> / <u_c, u_c>`` with ``u = (mu - mu0, theta)`` and
+``u_c = (sin 2 pi x, kappa (1 - cos 2 pi x))`` (eq. (Nuc)).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .continuation import newton_equilibrium
+from .params import check_scalar
+
+__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium"]
+
+
+class EquilibriumError(RuntimeError):
+    """Newton could not reach the requested equilibrium; ``status`` and ``reason`` say why."""
+
+    def __init__(self, message, status, reason, eta):
+        super().__init__(message)
+        self.status, self.reason, self.eta = status, reason, eta
+
+
+@dataclass(frozen=True, eq=False)
+class Equilibrium:
+    """A converged equilibrium ``(a, sigma)`` of a discretization.
+
+    Attributes
+    ----------
+    sigma : float
+        Apico-basal imbalance (units of eq. (wtot)).
+    eta : float
+        Lyapunov-Schmidt amplitude.
+    a : ndarray
+        Coefficient vector of the discretization.
+    iterations : int
+        Newton iterations of the final solve.
+    residual : float
+        ``max |gradient|`` at the solution.
+    """
+
+    sigma: float
+    eta: float
+    a: np.ndarray
+    iterations: int
+    residual: float
+    model: object = field(repr=False)
+
+    def fields(self, x):
+        """``RodFields(x, mu, mu_x, theta, theta_x)`` at points ``x`` in [0, 1]."""
+        return self.model.fields(self.a, np.asarray(x, dtype=float))
+
+    def mu(self, x):
+        """Transverse stretch ``mu(x) = mu0 + xi(x)``."""
+        return self.fields(x).mu
+
+    def theta(self, x):
+        """Rotation ``theta(x)``."""
+        return self.fields(x).theta
+
+    def hessian_eigenvalues(self):
+        """Ascending eigenvalues of the Hessian (Morse index = number < 0)."""
+        return np.linalg.eigvalsh(self.model.hessian(self.a, self.sigma))
+
+    def n_negative(self):
+        """Number of negative Hessian eigenvalues (0 means stable)."""
+        lam = self.hessian_eigenvalues()
+        return int(np.sum(lam < -1e-10 * np.abs(lam).max()))
+
+    def shape(self, n_points=2001):
+        """Midline and apical/basal curves (:func:`galerkin_rod.shapes.deformed_shape`)."""
+        from .shapes import deformed_shape
+        return deformed_shape(self.mu, self.theta, self.model.params.eps, n_points=n_points)
+
+
+def solve_equilibrium(d, eta, *, step=0.01, tol=1e-10, max_iter=25):
+    """Equilibrium of ``d`` on the bifurcated branch at amplitude ``eta``.
+
+    Starts from the pitchfork predictor ``a = eta u_c``,
+    ``sigma = sigma_c + beta2 eta^2 / 2`` (eq. (bpp)) and, for larger
+    ``|eta|``, marches in amplitude steps of at most ``step`` with a secant
+    predictor, solving the bordered system at fixed eta at every step
+    (:func:`galerkin_rod.continuation.newton_equilibrium`).
+
+    Parameters
+    ----------
+    d : discretization (continuation protocol with ``critical_vector``,
+        ``sigma_c`` and ``pitchfork``)
+    eta : float
+        Amplitude, ``eta != 0``; the sign selects the half-branch (Z2 symmetry).
+    step : float
+        Largest amplitude increment of the march, > 0.
+    tol : float
+        Newton tolerance on ``max |gradient|``.
+
+    Returns
+    -------
+    Equilibrium
+
+    Raises
+    ------
+    EquilibriumError
+        When Newton fails at some step (e.g. past the end of the smooth
+        branch); its ``status``, ``reason`` and ``eta`` say where and why.
+        No unconverged state is ever returned.
+    """
+    eta = check_scalar("eta", eta)
+    if eta == 0.0:
+        raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight state "
+                         "(a = 0) at every sigma; give eta != 0")
+    step = check_scalar("step", step, lo=0.0, lo_open=True)
+    c = np.asarray(d.critical_vector(), dtype=float)
+    ell = d.amplitude_vector
+    ell = np.asarray(ell() if callable(ell) else ell, dtype=float)
+    c = c / float(ell @ c)
+    sc, beta2 = float(d.sigma_c()), float(d.pitchfork().beta2)
+    n_steps = max(1, int(math.ceil(abs(eta) / step)))
+    etas = np.linspace(0.0, eta, n_steps + 1)[1:]
+    hist = []
+    res = None
+    for e in etas:
+        if len(hist) >= 2:
+            (e1, a1, s1), (e2, a2, s2) = hist[-2], hist[-1]
+            w = (e - e2) / (e2 - e1)
+            a0, s0 = a2 + w * (a2 - a1), s2 + w * (s2 - s1)
+        else:
+            a0, s0 = e * c, sc + 0.5 * beta2 * e * e
+        res = newton_equilibrium(d, a0, s0, e, tol=tol, max_iter=max_iter, polish=True)
+        if not res.converged:
+            raise EquilibriumError(
+                f"no equilibrium found at eta = {e:.10g} on the way to eta = {eta:.10g}: "
+                f"Newton {res.status} ({res.reason})", res.status, res.reason, float(e))
+        hist.append((float(e), res.a, res.sigma))
+    return Equilibrium(float(res.sigma), float(res.eta), res.a, int(res.iterations),
+                       float(res.residual), d)
