@@ -334,12 +334,8 @@ class EnergyDensity:
         The Euler-Lagrange system is elliptic where this 2x2 matrix is
         positive definite.
         """
-        return np.array(
-            [
-                [self.partial(mu, p, q, sigma, (1, 1)), self.partial(mu, p, q, sigma, (1, 2))],
-                [self.partial(mu, p, q, sigma, (1, 2)), self.partial(mu, p, q, sigma, (2, 2))],
-            ]
-        )
+        pp, pq, qq = self.partials(mu, p, q, sigma, ((1, 1), (1, 2), (2, 2)))
+        return np.array([[pp, pq], [pq, qq]])
 
     def legendre_determinant(self, mu, p, q, sigma):
         """``w_pp w_qq - w_pq^2``; its sign change marks loss of ellipticity."""
