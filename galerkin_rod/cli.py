@@ -4,6 +4,7 @@ Subcommands
 -----------
 ``sigma-c``  critical imbalance for dimensionless or dimensional parameters
 ``table1``   the paper's Table 1 (eps = 0.1), recomputed, with the printed values
+``branch``   trace the folded branch, save it (npz + JSON) and draw it
 ``paper``    everything the library computes for the paper's canonical case
 
 Bad arguments print one line ``galerkin-rod: error: ...`` and exit with status 2.
@@ -130,7 +131,123 @@ def _cmd_paper(args, out):
     print(f"same ratio with the exact quartic for mu0 at the canonical healthy tissue: "
           f"{k.ratio_exact:.4f} (gamma^t/gamma^h = {k.gamma_ratio_exact:.4f}, chi^3 = {k.chi**3:.4f})",
           file=out)
+
+    _section("Pitchfork coefficients (section 4, appendix B; docs/errata.md)", out)
+    from .galerkin import GalerkinRod
+    from .pitchfork import pitchfork
+    rod = GalerkinRod(p)
+    rows = [("modal Galerkin (n_modes = %d)" % rod.n_modes, rod.pitchfork()),
+            ("closed form, corrected", pitchfork(p)),
+            ("closed form, as printed", pitchfork(p, printed=True))]
+    for name, pf in rows:
+        print(f"{name:32s} beta''(0) = {pf.beta2:+.10f}  Psi = {np.array2string(pf.Psi, precision=6)}"
+              f"  Upsilon = {np.array2string(pf.Upsilon, precision=6)}", file=out)
+    print("beta''(0) < 0: the bifurcation is subcritical (truncated surface energy, eq. (wtot))",
+          file=out)
+    ex = GalerkinRod(p, surface="exact").pitchfork()
+    print(f"untruncated surface energy: beta''(0) = {ex.beta2:+.6f} "
+          f"({'subcritical' if ex.beta2 < 0 else 'SUPERcritical'})", file=out)
+
+    _section("Folded branch (pseudo-arclength continuation, n_modes = 24)", out)
+    rod, br = _trace(p, 24, "truncated", 1.0, 200, ("ellipticity",))
+    print(f"{len(br)} points from sigma_c to the ellipticity event; unstable everywhere: "
+          f"{bool(np.all(br.n_negative[1:] >= 1))} (negative Hessian eigenvalues: "
+          f"{sorted(set(br.n_negative[1:].tolist()))})", file=out)
+    _print_events(br, out)
+    from .first_integrals import locate_crease
+    cr = br.events_of("crease")[0]
+    fi = locate_crease(p, 0.9 * cr.eta, 1.1 * cr.eta)
+    print(f"crease from the first integrals (M), (C) (continuum): eta = {fi.eta:.12f} "
+          f"+- {fi.error:.0e}, sigma = {fi.sigma:.12f}", file=out)
+    print("the discrete ellipticity event converges only algebraically in n_modes; its "
+          "continuum location comes from the first-integral route (docs/branch.md)", file=out)
+    if getattr(args, "figures", None):
+        for path in _save_figures(rod, br, args.figures, "paper"):
+            print(f"wrote {path}", file=out)
     return 0
+
+
+class _ProgressBar:
+    """A one-line text progress bar on stderr, driven by the continuation callback."""
+
+    def __init__(self, eta_max, stream=None, width=30):
+        self.eta_max, self.width = eta_max, width
+        self.stream = sys.stderr if stream is None else stream
+
+    def __call__(self, step, eta, sigma):
+        frac = min(1.0, abs(eta) / self.eta_max) if self.eta_max > 0 else 0.0
+        n = int(round(frac * self.width))
+        self.stream.write(f"\r[{'#' * n}{'.' * (self.width - n)}] step {step:4d}  "
+                          f"eta = {eta:+.6f}  sigma = {sigma:.8f}")
+        self.stream.flush()
+
+    def close(self):
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _trace(params, n_modes, surface, eta_max, max_steps, stop, progress_stream=None, ds_max=0.01):
+    from .galerkin import GalerkinRod
+    rod = GalerkinRod(params, n_modes, surface=surface)
+    bar = _ProgressBar(eta_max, progress_stream) if progress_stream is not None else None
+    try:
+        br = rod.branch(eta_max=eta_max, max_steps=max_steps, stop_at=stop, progress=bar,
+                        ds_max=ds_max)
+    finally:
+        if bar is not None:
+            bar.close()
+    return rod, br
+
+
+def _print_events(br, out):
+    for ev in br.events:
+        where = f"eta = {ev.eta:.10f}, sigma = {ev.sigma:.10f}"
+        flag = "" if ev.converged else "  [not converged]"
+        print(f"  {ev.kind:12s} {where}  (bracket {ev.bracket[1] - ev.bracket[0]:.1e}){flag}", file=out)
+        if ev.kind == "stop":
+            print(f"  {'':12s} {ev.message}", file=out)
+
+
+def _save_figures(rod, br, outdir, stem):
+    """Bifurcation diagram, fields and shapes of a branch; returns the written paths."""
+    import os
+    from .plotting import plot_branch, plot_fields, plot_shapes
+    from .shapes import deformed_shape
+    os.makedirs(outdir, exist_ok=True)
+    paths = []
+    fig, _ = plot_branch(br, mirror=True)
+    paths.append(os.path.join(outdir, f"{stem}_branch.png"))
+    fig.savefig(paths[-1], dpi=120)
+    picks = np.unique(np.linspace(1, len(br) - 1, min(4, len(br) - 1)).round().astype(int))
+    x = np.linspace(0.0, 1.0, 801)
+    shapes, labels = [], []
+    for i in picks:
+        f = rod.fields(br.solutions[i], x)
+        shapes.append(deformed_shape(f.mu, f.theta, rod.params.eps, x=x))
+        labels.append(f"sigma = {br.sigma[i]:.4f}, eta = {br.eta[i]:.3f}")
+    fig, _ = plot_fields(shapes, labels)
+    paths.append(os.path.join(outdir, f"{stem}_fields.png"))
+    fig.savefig(paths[-1], dpi=120)
+    fig, _ = plot_shapes(shapes, labels, spacing=0.5)
+    paths.append(os.path.join(outdir, f"{stem}_shapes.png"))
+    fig.savefig(paths[-1], dpi=120)
+    return paths
+
+
+def _cmd_branch(args, out):
+    params, _ = _params_from_args(args)
+    stop = () if args.no_stop else ("ellipticity",)
+    rod, br = _trace(params, args.n_modes, args.surface, args.eta_max, args.max_steps, stop,
+                     None if args.quiet else sys.stderr, args.ds_max)
+    print(f"branch of {rod!r}: {len(br)} points, status {br.status}", file=out)
+    _print_events(br, out)
+    if args.output:
+        br.save(args.output)
+        print(f"saved the branch to {args.output}", file=out)
+    if args.figures:
+        for path in _save_figures(rod, br, args.figures, "branch"):
+            print(f"wrote {path}", file=out)
+    return 0 if br.status == "completed" else 1
 
 
 def _add_param_args(sp):
@@ -152,7 +269,23 @@ def build_parser():
     sp.set_defaults(func=_cmd_sigma_c)
     sp = sub.add_parser("table1", help="recompute the paper's Table 1")
     sp.set_defaults(func=_cmd_table1)
+    sp = sub.add_parser("branch", help="trace the folded branch, save it and draw it")
+    _add_param_args(sp)
+    sp.add_argument("--n-modes", type=int, default=24, help="Fourier modes per field (default 24)")
+    sp.add_argument("--surface", choices=("truncated", "exact"), default="truncated")
+    sp.add_argument("--eta-max", type=float, default=1.0, help="stop at |eta| = eta_max")
+    sp.add_argument("--max-steps", type=int, default=200)
+    sp.add_argument("--ds-max", type=float, default=0.01,
+                    help="largest continuation step in eta (default 0.01: smooth diagrams)")
+    sp.add_argument("--no-stop", action="store_true",
+                    help="continue the discrete problem past the ellipticity event")
+    sp.add_argument("--output", "-o", help="save the branch (.npz with JSON metadata)")
+    sp.add_argument("--figures", help="directory for the PNG figures")
+    sp.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    sp.set_defaults(func=_cmd_branch)
     sp = sub.add_parser("paper", help="run everything on the canonical case and print a summary")
+    sp.add_argument("--figures", default="galerkin_rod_paper",
+                    help="directory for the PNG figures (default ./galerkin_rod_paper)")
     sp.set_defaults(func=_cmd_paper)
     return parser
 

@@ -35,11 +35,14 @@ def test_sigma_c_dimensional():
     assert rc == 0 and "gamma = 0.08" in text and "sigma   = 0.25" in text and "2 sigma = 0.5" in text
 
 
-def test_paper_command():
-    rc, text = run(["paper"])
+def test_paper_command(tmp_path):
+    rc, text = run(["paper", "--figures", str(tmp_path)])
     assert rc == 0
-    for needle in ("mu0 = 3.5603078", "sigma_c = 0.27069889", "48/48", "Kras"):
+    for needle in ("mu0 = 3.5603078", "sigma_c = 0.27069889", "48/48", "Kras",
+                   "beta''(0) = -3.41762850", "as printed", "crease", "ellipticity",
+                   "unstable everywhere: True"):
         assert needle in text
+    assert len(list(tmp_path.glob("paper_*.png"))) == 3
 
 
 @pytest.mark.parametrize("argv, needle", [
@@ -61,3 +64,28 @@ def test_bad_arguments_one_line_exit_2(argv, needle, capsys):
     assert rc == 2
     assert needle in err
     assert err.count("\n") == 1 and err.startswith("galerkin-rod: error: ")
+
+
+def test_branch_command_saves_and_draws(tmp_path):
+    out = tmp_path / "b.npz"
+    figs = tmp_path / "figs"
+    rc, text = run(["branch", "--n-modes", "12", "--quiet", "--output", str(out), "--figures", str(figs)])
+    assert rc == 0, text
+    assert "crease" in text and "ellipticity" in text and out.exists()
+    from galerkin_rod import Branch
+    b = Branch.load(out)
+    assert b.status == "completed" and b.events[-1].kind == "stop"
+    assert sorted(p.name for p in figs.iterdir()) == ["branch_branch.png", "branch_fields.png",
+                                                      "branch_shapes.png"]
+
+
+def test_branch_progress_bar(capsys):
+    rc = main(["branch", "--n-modes", "12", "--eta-max", "0.03"], out=io.StringIO())
+    err = capsys.readouterr().err
+    assert rc == 0 and "[" in err and "eta =" in err and "\r" in err
+
+
+def test_branch_bad_arguments(capsys):
+    rc = main(["branch", "--n-modes", "0", "--quiet"], out=io.StringIO())
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("galerkin-rod: error: n_modes")
