@@ -1,11 +1,14 @@
 """Run the library's small dense linear algebra on one BLAS thread.
 
 The Newton, tangent and eigenvalue problems of this library are small (tens
-to a few hundred unknowns).  Multithreaded OpenBLAS makes them dramatically
-slower on a shared 2-core machine: a 129 x 129 ``numpy.linalg.solve`` took
-8.7 ms with the default threads and 0.11 ms with one thread, measured side by
-side (``benchmarks/bench_blas_threads.py``).  That measured factor is why
-``threadpoolctl`` is a core dependency; without it the decorator is a no-op.
+to a few hundred unknowns).  Multithreaded OpenBLAS gains nothing on them and
+loses badly when the cores are shared: the canonical branch
+``GalerkinRod(CANONICAL, 24).branch()`` ran 3.4 times faster on one BLAS
+thread (0.18 s against 0.59 s, best of 3, side by side in one process,
+``benchmarks/bench_blas_threads.py``), and single 129 x 129 solves took up to
+8.7 ms instead of 0.11 ms while other processes ran.  That measured benefit
+is why ``threadpoolctl`` is a core dependency; without it the decorator is a
+no-op.
 """
 from __future__ import annotations
 
