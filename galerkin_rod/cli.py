@@ -6,6 +6,7 @@ Subcommands
 ``table1``   the paper's Table 1 (eps = 0.1), recomputed, with the printed values
 ``branch``   trace the folded branch, save it (npz + JSON) and draw it
 ``paper``    everything the library computes for the paper's canonical case
+``validate`` run the paper reproductions in ``validation/`` and tabulate the verdicts
 
 Bad arguments print one line ``galerkin-rod: error: ...`` and exit with status 2.
 """
@@ -250,6 +251,73 @@ def _cmd_branch(args, out):
     return 0 if br.status == "completed" else 1
 
 
+def _validation_scripts(folder):
+    import pathlib
+    folder = pathlib.Path(folder)
+    if not (folder / "_claims.py").exists():
+        raise ValueError(f"--dir = {str(folder)!r} holds no validation scripts (validation/_claims.py); "
+                         "run from a source checkout or pass --dir")
+    return sorted(p for p in folder.glob("*.py") if not p.name.startswith(("_", "derive_")))
+
+
+def collect_claims(folder):
+    """The claim rows of every ``validation/results/*.json``, in script order."""
+    import json
+    import pathlib
+    rows = []
+    for script in _validation_scripts(folder):
+        path = pathlib.Path(folder) / "results" / f"{script.stem}.json"
+        if path.exists():
+            for row in json.loads(path.read_text()).get("claims", []):
+                rows.append(dict(row, script=script.name))
+    return rows
+
+
+def claims_markdown(rows):
+    """The validation table as Markdown."""
+    esc = lambda t: str(t).replace("|", "\\|")
+    lines = ["| claim | paper | ours | difference | verdict | source |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append("| " + " | ".join(esc(r[k]) for k in
+                                      ("claim", "paper", "ours", "difference", "verdict", "source")) + " |")
+    return "\n".join(lines)
+
+
+def _cmd_validate(args, out):
+    import pathlib
+    import subprocess
+    folder = pathlib.Path(args.dir)
+    scripts = _validation_scripts(folder)
+    if args.only:
+        wanted = set(args.only)
+        unknown = wanted - {p.stem for p in scripts}
+        if unknown:
+            raise ValueError(f"--only names unknown scripts {sorted(unknown)}; "
+                             f"available: {[p.stem for p in scripts]}")
+        scripts = [p for p in scripts if p.stem in wanted]
+    failed = []
+    if not args.no_run:
+        for script in scripts:
+            print(f"running {script.name} ...", file=sys.stderr)
+            done = subprocess.run([sys.executable, str(script)], cwd=str(folder.parent),
+                                  capture_output=True, text=True)
+            if done.returncode != 0:
+                failed.append(script.name)
+                print(f"  {script.name} FAILED (exit {done.returncode}):\n{done.stderr[-2000:]}",
+                      file=sys.stderr)
+    rows = collect_claims(folder)
+    table = claims_markdown(rows)
+    print(table, file=out)
+    readme = folder / "README.md"
+    head = readme.read_text().split("<!-- table -->")[0] if readme.exists() else "# Validation\n\n"
+    readme.write_text(head.rstrip() + "\n\n<!-- table -->\n" + table + "\n")
+    print(f"\n{len(rows)} claims from {len(scripts)} scripts; table written to {readme}", file=out)
+    if failed:
+        print(f"galerkin-rod: error: validation scripts failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _add_param_args(sp):
     g = sp.add_argument_group("dimensionless parameters (eq. (const))")
     g.add_argument("--eps", type=float, default=CANONICAL.eps, help="h / ell (default 0.1)")
@@ -283,6 +351,11 @@ def build_parser():
     sp.add_argument("--figures", help="directory for the PNG figures")
     sp.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     sp.set_defaults(func=_cmd_branch)
+    sp = sub.add_parser("validate", help="run validation/ and tabulate claim, paper, ours, verdict")
+    sp.add_argument("--dir", default="validation", help="the validation folder (default ./validation)")
+    sp.add_argument("--only", nargs="+", help="run only these scripts (names without .py)")
+    sp.add_argument("--no-run", action="store_true", help="only tabulate the existing results")
+    sp.set_defaults(func=_cmd_validate)
     sp = sub.add_parser("paper", help="run everything on the canonical case and print a summary")
     sp.add_argument("--figures", default="galerkin_rod_paper",
                     help="directory for the PNG figures (default ./galerkin_rod_paper)")

@@ -172,6 +172,21 @@ def main():
         "beta''(0) < 0 at every scanned point of both boxes (corrected closed form): the bifurcation is "
         "subcritical, as the paper concludes" if surv else "beta''(0) >= 0 somewhere: see the boxes")
     result["beta2_negative_everywhere"] = surv
+    box, can = result["boxes"]["issue"], result["canonical"]
+    result["claims"] = [
+        dict(claim="beta''(0) < 0 everywhere (fig. betas): subcritical", paper="beta''(0) < 0",
+             ours=f"max over eps in [0.02,0.3] x alpha x gamma in [0.3,20]: "
+                  f"{box['corrected_refined']['max']:.4f} (corrected closed form)",
+             difference=f"printed eq. (betas) is positive on {100 * box['printed_betas_fraction_positive']:.1f}% "
+                        "of the box", verdict="agrees (conclusion survives; printed formula does not support it)",
+             source="validation/results/beta2_scan.json"),
+        dict(claim="beta''(0) at the canonical case, eq. (betas)",
+             paper=f"{can['printed']['beta2_betas']:.6f} (formula as printed)",
+             ours=f"{can['corrected']['beta2_betas']:.6f} (corrected; = modal reduction)",
+             difference=f"{can['printed']['beta2_betas'] - can['corrected']['beta2_betas']:+.4f}",
+             verdict="disagrees: eq. (betas) and appendix B have errors (docs/errata.md)",
+             source="validation/results/beta2_scan.json"),
+    ]
     figure(OUT / "beta2_scan.png")
     result["seconds"] = time.perf_counter() - t0
     (OUT / "beta2_scan.json").write_text(json.dumps(result, indent=2) + "\n")

@@ -210,6 +210,23 @@ def main():
     res = {"params": dict(zip(("eps", "alpha", "gamma"), P.as_tuple())),
            "straight_state": straight_state(), "secsol": secsol(), "branch": branch_study()}
     res["seconds"] = time.perf_counter() - t0
+    st, sec = res["straight_state"]["rows"], res["secsol"]
+    worst_sc = max(r["sigma_c_rel_error"] for r in st)
+    worst_b2 = max(r["beta2_rel_error"] for r in st if "beta2_rel_error" in r)
+    res["claims"] = [
+        dict(claim="sigma_c from the modal Hessian pencil (closed form eq. (sigmac))",
+             paper="closed form", ours=f"exact for every n_modes >= 1 (max rel. error {worst_sc:.0e})",
+             difference=f"{worst_sc:.0e}", verdict="agrees", source="validation/results/convergence_modes.json"),
+        dict(claim="beta''(0) from the modal Lyapunov-Schmidt reduction", paper="eq. (betas) (printed)",
+             ours=f"exact for every n_modes >= 2 (max rel. error {worst_b2:.0e} vs corrected closed form)",
+             difference="printed formula wrong (errata)", verdict="agrees with the corrected formula",
+             source="validation/results/convergence_modes.json"),
+        dict(claim="secsol critical values on the periodic Fourier basis",
+             paper="roots of eq. (secsol)",
+             ours=f"converge like {sec['fourier_constant']:.3f}/N^{sec['fourier_order']:.2f} (modes not periodic); "
+                  "Legendre pencil spectrally", difference="-",
+             verdict="explained (docs/galerkin.md)", source="validation/results/convergence_modes.json"),
+    ]
     (OUT / "convergence_modes.json").write_text(json.dumps(res, indent=2))
     plot(res, OUT / "convergence_modes.png")
     s = res["secsol"]

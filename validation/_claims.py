@@ -1,0 +1,51 @@
+"""Shared by the validation scripts: where results go and how claims are recorded.
+
+Every script writes ``validation/results/<name>.json`` holding its data and a
+list ``claims`` of rows ``{claim, paper, ours, difference, verdict, source}``;
+``galerkin-rod validate`` runs the scripts and tabulates those rows in
+``validation/README.md``.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "validation" / "results"
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+def claim(claim, paper, ours, difference, verdict, source):
+    """One row of the validation table (all fields are short strings)."""
+    return dict(claim=claim, paper=str(paper), ours=str(ours), difference=str(difference),
+                verdict=verdict, source=source)
+
+
+def _default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def write(name, data, claims):
+    """Write ``results/<name>.json`` with ``data`` and ``claims``; return its path."""
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / f"{name}.json"
+    with open(path, "w") as fh:
+        json.dump(dict(data, claims=claims), fh, indent=2, default=_default)
+    return path
+
+
+def figure(name):
+    """A new Agg figure and the path it should be saved to."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    OUT.mkdir(parents=True, exist_ok=True)
+    return plt, OUT / f"{name}.png"
