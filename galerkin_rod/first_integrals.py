@@ -392,31 +392,30 @@ class FirstIntegralRod:
         return a, b, abs(a.sigma - b.sigma)
 
 
-def _spectral_cumint(f, dphi):
-    """Cumulative integral of periodic samples f (mean part linear, rest by FFT)."""
+def _antiderivative(f, dphi):
+    """Mean and Fourier coefficients of the periodic part of the antiderivative of f."""
     n = f.size
     F = np.fft.rfft(f)
-    mean = F[0].real / n
     k = np.arange(F.size)
     G = np.zeros_like(F)
     G[1:] = F[1:] / (1j * k[1:] * (_TWO_PI / (n * dphi)))
     if n % 2 == 0:
         G[-1] = 0.0
-    periodic = np.fft.irfft(G, n)
-    phi = dphi * (np.arange(n) + 0.5)
-    return mean * phi + periodic
+    return F[0].real / n, G
+
+
+def _spectral_cumint(f, dphi):
+    """Cumulative integral of periodic samples f at (j + 1/2) dphi (mean part linear, rest by FFT)."""
+    mean, G = _antiderivative(f, dphi)
+    phi = dphi * (np.arange(f.size) + 0.5)
+    return mean * phi + np.fft.irfft(G, f.size)
 
 
 def _spectral_eval(cum_nodes, f, dphi, phi0):
     """Value at phi0 of the cumulative integral represented by _spectral_cumint."""
     n = f.size
-    F = np.fft.rfft(f)
-    mean = F[0].real / n
-    k = np.arange(F.size)
-    G = np.zeros_like(F)
-    G[1:] = F[1:] / (1j * k[1:] * (_TWO_PI / (n * dphi)))
-    if n % 2 == 0:
-        G[-1] = 0.0
+    mean, G = _antiderivative(f, dphi)
+    k = np.arange(G.size)
     # the samples sit at phi_j = (j + 1/2) dphi: shift the phase accordingly
     t = phi0 - 0.5 * dphi
     coef = G / n

@@ -49,3 +49,11 @@ def figure(name):
     import matplotlib.pyplot as plt
     OUT.mkdir(parents=True, exist_ok=True)
     return plt, OUT / f"{name}.png"
+
+
+def finish(fig, path, claims):
+    """Lay out and save the figure, then print the claim rows."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    for row in claims:
+        print(row)

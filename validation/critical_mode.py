@@ -8,7 +8,7 @@ Run: python validation/critical_mode.py
 """
 import numpy as np
 
-from _claims import claim, figure, write
+from _claims import claim, figure, finish, write
 
 import galerkin_rod as gr
 
@@ -55,10 +55,7 @@ def main():
     ax.set_xlabel("x")
     ax.legend(fontsize="small")
     ax.set_title("critical mode, canonical case")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    for c in claims:
-        print(c)
+    finish(fig, path, claims)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ healthy tissues.  Run: python validation/kras.py
 """
 import numpy as np
 
-from _claims import claim, figure, write
+from _claims import claim, figure, finish, write
 
 import galerkin_rod as gr
 
@@ -46,10 +46,7 @@ def main():
     ax.set_xlabel("gamma of the healthy tissue")
     ax.set_ylabel("(alpha1+alpha2)^h / (alpha1+alpha2)^t")
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    for c in claims:
-        print(c)
+    finish(fig, path, claims)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ several values".  Run: python validation/mu0_root.py
 """
 import numpy as np
 
-from _claims import claim, figure, write
+from _claims import claim, figure, finish, write
 
 import galerkin_rod as gr
 
@@ -68,10 +68,7 @@ def main():
     a2.set_xlabel("gamma")
     a2.set_ylabel("relative error of eq. (approx_mu0)")
     a2.legend(fontsize="x-small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    for c in claims:
-        print(c)
+    finish(fig, path, claims)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ it (sigma_c < 1).  Run: python validation/sigma_c_maps.py
 """
 import numpy as np
 
-from _claims import claim, figure, write
+from _claims import claim, figure, finish, write
 
 import galerkin_rod as gr
 from galerkin_rod.analytic import gamma_for_mu0
@@ -65,10 +65,7 @@ def main():
         ax.set_ylabel(yl)
         fig.colorbar(cs, ax=ax, label="sigma_c (clipped at 1.5)")
     fig.suptitle("sigma_c, alpha = 0.2: admissible where below the white (paper) / red (errata) line")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    for c in claims:
-        print(c)
+    finish(fig, path, claims)
 
 
 if __name__ == "__main__":

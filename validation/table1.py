@@ -5,7 +5,7 @@ with the printed values.  Run: python validation/table1.py
 """
 import numpy as np
 
-from _claims import claim, figure, write
+from _claims import claim, figure, finish, write
 
 from galerkin_rod.cli import TABLE1_ALPHA, TABLE1_GAMMA, TABLE1_PRINTED, table1
 
@@ -36,10 +36,7 @@ def main():
     ax.set_ylabel("sigma_c")
     ax.set_title("Table 1 (eps = 0.1): recomputed (lines), printed (circles)")
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    for c in claims:
-        print(c)
+    finish(fig, path, claims)
 
 
 if __name__ == "__main__":
