@@ -71,10 +71,11 @@ __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order
            "march_equilibria", "DENSE_PENCIL_MAX", "BANDS"]
 
 #: Pencils with at most this many unknowns are solved densely
-#: (``scipy.linalg.eigh(H1, H0, subset_by_index=...)``: 0.12 s at 2000
-#: unknowns with one BLAS thread); larger ones by Lanczos on the banded
-#: pencil (O(n) per iteration).
-DENSE_PENCIL_MAX = 1024
+#: (``scipy.linalg.eigh(H1, H0, subset_by_index=...)``), larger ones by
+#: Lanczos on the banded pencil (O(n) per iteration).  Measured by
+#: benchmarks/bench_fd_vs_galerkin.py (one BLAS thread): about equal at 254
+#: unknowns (~4.5 ms each); at 1022 dense 0.18 s, banded 0.017 s.
+DENSE_PENCIL_MAX = 256
 #: Half bandwidth of the Hessian in the interleaved ordering.
 BANDS = 3
 
@@ -221,11 +222,12 @@ class FiniteDifferenceRod:
         """Diagonal (n_nodes, 2, 2) and super-diagonal (n_nodes - 1, 2, 2) Hessian blocks."""
         sigma = check_scalar("sigma", sigma)
         d2 = self._partials12(a, sigma, sigma_part)[1]
-        W = np.empty((3, 3, self.n_cells))
+        W = np.empty((self.n_cells, 3, 3))
         for (i, j), row in zip(_PAIRS, d2):
-            W[i, j] = W[j, i] = row
-        K = self.h * np.einsum("ia,ijc,jb->cab", self._B, W, self._B)   # (n_cells, 4, 4)
+            W[:, i, j] = W[:, j, i] = row
+        K = self.h * (self._B.T @ (W @ self._B))        # B^T W_c B per cell, (n_cells, 4, 4)
         D = K[:-1, 2:, 2:] + K[1:, :2, :2]
+        D = 0.5 * (D + D.transpose(0, 2, 1))           # exactly symmetric (matmul rounding)
         return D, K[1:-1, :2, 2:]
 
     def _entries(self, D, O):
@@ -552,6 +554,7 @@ class FiniteDifferenceRod:
         ell = self.amplitude_vector()
         a, s = np.array(self._check_a(a0, "a0")), check_scalar("sigma0", sigma0)
         res, it, polished = math.inf, 0, False
+        a_prev, s_prev = a, s
         while True:
             try:
                 g = self.gradient(a, s)

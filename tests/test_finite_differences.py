@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from galerkin_rod import CANONICAL, ContinuationSettings, Params, sigma_c, sigma_of_omega, stiffnesses
+from galerkin_rod import CANONICAL, ContinuationSettings, sigma_c, sigma_of_omega, stiffnesses
 from galerkin_rod.equilibrium import EquilibriumError, solve_equilibrium
-from galerkin_rod.continuation import newton_equilibrium, trace_branch
+from galerkin_rod.continuation import trace_branch
 from galerkin_rod.finite_differences import (FiniteDifferenceRod, march_equilibria, observed_order,
                                              richardson)
 from galerkin_rod.pitchfork import pitchfork
