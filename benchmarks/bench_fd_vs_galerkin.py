@@ -7,7 +7,7 @@ included), BLAS on one thread.
 
 Branch (sigma at eta = 0.02, 0.05, 0.08, 0.10)
     * ``galerkin``: ``GalerkinRod(CANONICAL, N)`` and
-      :func:`galerkin_rod.finite_differences.march_equilibria` (one march in
+      :func:`galerkin_rod.equilibrium.march_equilibria` (one march in
       steps of 0.01 through the four amplitudes, the protocol's dense
       bordered Newton ``newton_equilibrium``);
     * ``fd_dense``: ``FiniteDifferenceRod(CANONICAL, n)``, same march, same
@@ -55,7 +55,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from galerkin_rod import CANONICAL, ContinuationSettings, GalerkinRod, sigma_c, trace_branch  # noqa: E402
-from galerkin_rod.finite_differences import (FiniteDifferenceRod, march_equilibria,  # noqa: E402
+from galerkin_rod.equilibrium import march_equilibria  # noqa: E402
+from galerkin_rod.finite_differences import (FiniteDifferenceRod,  # noqa: E402
                                              richardson)
 
 OUT = ROOT / "benchmarks" / "results"
@@ -96,7 +97,7 @@ def branch_error(sigmas):
 
 
 def run_galerkin(n):
-    t, eqs = best_of(lambda: march_equilibria(GalerkinRod(CANONICAL, n), ETAS))
+    t, eqs = best_of(lambda: GalerkinRod(CANONICAL, n).equilibria(ETAS))
     sig = [e.sigma for e in eqs]
     return dict(method="galerkin", n_modes=n, size=4 * n, seconds=t, sigma=sig, error=branch_error(sig))
 

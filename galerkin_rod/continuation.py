@@ -1040,7 +1040,11 @@ def _run(tr, p0, c, beta2, stop_at=()):
         stop, why = tr.boundary(tr.points[-1], p)
         if stop is not None:
             if stop is not tr.points[-1]:
+                n_before = len(tr.events)
                 tr.accept(stop)
+                event_stop = _stop_event(tr, n_before, stop_at) if stop_at else None
+                if event_stop is not None:       # the stop_at event comes before the boundary
+                    return "completed", event_stop
             return ("completed" if why.startswith(("reached", "sigma reached")) else "failed"), why
         n_before = len(tr.events)
         tr.accept(p)

@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .continuation import newton_equilibrium
-from .params import check_scalar
+from .params import check_array, check_scalar
 
-__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium"]
+__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria"]
 
 
 class EquilibriumError(RuntimeError):
@@ -89,7 +89,7 @@ def solve_equilibrium(d, eta, *, step=0.01, tol=1e-10, max_iter=25):
     ``sigma = sigma_c + beta2 eta^2 / 2`` (eq. (bpp)) and, for larger
     ``|eta|``, marches in amplitude steps of at most ``step`` with a secant
     predictor, solving the bordered system at fixed eta at every step
-    (:func:`galerkin_rod.continuation.newton_equilibrium`).
+    (:func:`march_equilibria` with one amplitude).
 
     Parameters
     ----------
@@ -117,28 +117,77 @@ def solve_equilibrium(d, eta, *, step=0.01, tol=1e-10, max_iter=25):
     if eta == 0.0:
         raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight state "
                          "(a = 0) at every sigma; give eta != 0")
+    return march_equilibria(d, [eta], step=step, tol=tol, max_iter=max_iter)[0]
+
+
+def march_equilibria(d, etas, *, step=0.01, tol=1e-10, max_iter=25, newton=None):
+    """Equilibria at the amplitudes ``etas`` (same sign, increasing |eta|) from one march.
+
+    Marches from the pitchfork predictor ``a = eta u_c``,
+    ``sigma = sigma_c + beta2 eta^2 / 2`` (eq. (bpp)) in amplitude steps of at
+    most ``step``, through every requested eta, with a secant predictor --
+    each Newton solve is the bordered system at fixed eta
+    (:func:`galerkin_rod.continuation.newton_equilibrium` by default).  Works
+    on any discretization of the continuation protocol.
+
+    Parameters
+    ----------
+    d : discretization
+    etas : array_like
+        Non-zero amplitudes of one sign, strictly increasing in ``|eta|``.
+    step : float
+        Largest amplitude increment, > 0.
+    tol, max_iter : Newton tolerance and iteration limit.
+    newton : callable(d, a0, sigma0, eta, tol, max_iter) -> NewtonResult, optional
+        Default :func:`galerkin_rod.continuation.newton_equilibrium` (dense).
+
+    Returns
+    -------
+    list of Equilibrium
+        One per requested eta.
+
+    Raises
+    ------
+    ValueError
+        On bad ``etas`` or ``step``.
+    EquilibriumError
+        If Newton fails at some step (no unconverged state is returned).
+    """
+    etas = check_array("etas", np.atleast_1d(etas))
+    if etas.ndim != 1 or np.any(etas == 0.0) or not (np.all(etas > 0) or np.all(etas < 0)) \
+            or np.any(np.diff(np.abs(etas)) <= 0):
+        raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
+                         "in |eta|")
     step = check_scalar("step", step, lo=0.0, lo_open=True)
+    if newton is None:
+        newton = lambda d_, a0, s0, e, tol, max_iter: newton_equilibrium(
+            d_, a0, s0, e, tol=tol, max_iter=max_iter, polish=True)
     c = np.asarray(d.critical_vector(), dtype=float)
     ell = d.amplitude_vector
     ell = np.asarray(ell() if callable(ell) else ell, dtype=float)
     c = c / float(ell @ c)
     sc, beta2 = float(d.sigma_c()), float(d.pitchfork().beta2)
-    n_steps = max(1, int(math.ceil(abs(eta) / step)))
-    etas = np.linspace(0.0, eta, n_steps + 1)[1:]
-    hist = []
-    res = None
+    path, prev = [], 0.0
     for e in etas:
+        n = max(1, int(math.ceil(abs(e - prev) / step - 1e-9)))
+        path.extend((prev + (e - prev) * k / n, k == n) for k in range(1, n + 1))
+        prev = e
+    hist, out = [], []
+    for e, wanted in path:
         if len(hist) >= 2:
             (e1, a1, s1), (e2, a2, s2) = hist[-2], hist[-1]
             w = (e - e2) / (e2 - e1)
             a0, s0 = a2 + w * (a2 - a1), s2 + w * (s2 - s1)
         else:
             a0, s0 = e * c, sc + 0.5 * beta2 * e * e
-        res = newton_equilibrium(d, a0, s0, e, tol=tol, max_iter=max_iter, polish=True)
+        res = newton(d, a0, s0, e, tol, max_iter)
         if not res.converged:
-            raise EquilibriumError(
-                f"no equilibrium found at eta = {e:.10g} on the way to eta = {eta:.10g}: "
-                f"Newton {res.status} ({res.reason})", res.status, res.reason, float(e))
+            raise EquilibriumError(f"no equilibrium found at eta = {e:.10g}: Newton {res.status} "
+                                   f"({res.reason})", res.status, res.reason, float(e))
         hist.append((float(e), res.a, res.sigma))
-    return Equilibrium(float(res.sigma), float(res.eta), res.a, int(res.iterations),
-                       float(res.residual), d)
+        if wanted:
+            out.append(Equilibrium(float(res.sigma), float(res.eta), res.a, int(res.iterations),
+                                   float(res.residual), d))
+    return out
+
+

@@ -62,13 +62,13 @@ from ._blas import single_threaded_blas
 from .analytic import critical_mode
 from .continuation import NewtonResult, newton_equilibrium
 from .energy import EnergyDensity
-from .equilibrium import Equilibrium, EquilibriumError
-from .galerkin import RodFields, _straight_state
+from .equilibrium import Equilibrium, EquilibriumError, march_equilibria
+from .galerkin import RodFields, straight_state
 from .params import Params, check_array, check_scalar
 from .pitchfork import Pitchfork
 
 __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order",
-           "march_equilibria", "DENSE_PENCIL_MAX", "BANDS"]
+           "DENSE_PENCIL_MAX", "BANDS"]
 
 #: Pencils with at most this many unknowns are solved densely
 #: (``scipy.linalg.eigh(H1, H0, subset_by_index=...)``), larger ones by
@@ -142,7 +142,7 @@ class FiniteDifferenceRod:
         self.params = params
         self.density = EnergyDensity(params, surface)
         self.surface = surface
-        self.mu0 = _straight_state(self.density)
+        self.mu0 = straight_state(self.density)
         self.n_cells = int(n_cells)
         self.n_modes = None
         self.h = 1.0 / self.n_cells
@@ -616,77 +616,6 @@ def _band(rows, cols, vals, n):
 
 # ============================================================================ helpers
 @single_threaded_blas
-def march_equilibria(d, etas, *, step=0.01, tol=1e-10, max_iter=25, newton=None):
-    """Equilibria at the amplitudes ``etas`` (same sign, increasing |eta|) from one march.
-
-    Marches from the pitchfork predictor ``a = eta u_c``,
-    ``sigma = sigma_c + beta2 eta^2 / 2`` (eq. (bpp)) in amplitude steps of at
-    most ``step``, through every requested eta, with a secant predictor --
-    the procedure of :func:`galerkin_rod.equilibrium.solve_equilibrium`, for
-    several amplitudes at once.  Works on any discretization of the
-    continuation protocol.
-
-    Parameters
-    ----------
-    d : discretization
-    etas : array_like
-        Non-zero amplitudes of one sign, strictly increasing in ``|eta|``.
-    step : float
-        Largest amplitude increment, > 0.
-    tol, max_iter : Newton tolerance and iteration limit.
-    newton : callable(d, a0, sigma0, eta, tol, max_iter) -> NewtonResult, optional
-        Default :func:`galerkin_rod.continuation.newton_equilibrium` (dense).
-
-    Returns
-    -------
-    list of Equilibrium
-        One per requested eta.
-
-    Raises
-    ------
-    ValueError
-        On bad ``etas`` or ``step``.
-    EquilibriumError
-        If Newton fails at some step (no unconverged state is returned).
-    """
-    etas = check_array("etas", np.atleast_1d(etas))
-    if etas.ndim != 1 or np.any(etas == 0.0) or not (np.all(etas > 0) or np.all(etas < 0)) \
-            or np.any(np.diff(np.abs(etas)) <= 0):
-        raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
-                         "in |eta|")
-    step = check_scalar("step", step, lo=0.0, lo_open=True)
-    if newton is None:
-        newton = lambda d_, a0, s0, e, tol, max_iter: newton_equilibrium(
-            d_, a0, s0, e, tol=tol, max_iter=max_iter, polish=True)
-    c = np.asarray(d.critical_vector(), dtype=float)
-    ell = d.amplitude_vector
-    ell = np.asarray(ell() if callable(ell) else ell, dtype=float)
-    c = c / float(ell @ c)
-    sc, beta2 = float(d.sigma_c()), float(d.pitchfork().beta2)
-    path, prev = [], 0.0
-    for e in etas:
-        n = max(1, int(math.ceil(abs(e - prev) / step - 1e-9)))
-        path.extend((prev + (e - prev) * k / n, k == n) for k in range(1, n + 1))
-        prev = e
-    hist, out = [], []
-    for e, wanted in path:
-        if len(hist) >= 2:
-            (e1, a1, s1), (e2, a2, s2) = hist[-2], hist[-1]
-            w = (e - e2) / (e2 - e1)
-            a0, s0 = a2 + w * (a2 - a1), s2 + w * (s2 - s1)
-        else:
-            a0, s0 = e * c, sc + 0.5 * beta2 * e * e
-        res = newton(d, a0, s0, e, tol, max_iter)
-        if not res.converged:
-            raise EquilibriumError(f"no equilibrium found at eta = {e:.10g}: Newton {res.status} "
-                                   f"({res.reason})", res.status, res.reason, float(e))
-        hist.append((float(e), res.a, res.sigma))
-        if wanted:
-            out.append(Equilibrium(float(res.sigma), float(res.eta), res.a, int(res.iterations),
-                                   float(res.residual), d))
-    return out
-
-
 def richardson(values, hs, order=2, step=2):
     """Richardson extrapolation to ``h = 0`` from all given values.
 

@@ -46,6 +46,7 @@ from .params import Params, check_array, check_scalar
 __all__ = [
     "GalerkinRod",
     "RodFields",
+    "straight_state",
     "PencilSpectrum",
     "straight_pencil",
     "pencil_spectrum",
@@ -235,7 +236,7 @@ def pencil_spectrum(H0, H1, basis, n):
     return PencilSpectrum(sig[order], fam, parity[order], V[:, order].T, basis)
 
 
-def _straight_state(density):
+def straight_state(density):
     """``mu0``: root of ``d_1 w(mu, 0, 0) = 0`` (eq. (mu00)) for this density.
 
     Starts from :func:`galerkin_rod.mu0` (eq. (mu0)) and takes Newton steps
@@ -296,7 +297,7 @@ class GalerkinRod:
         self.params = params
         self.density = EnergyDensity(params, surface)
         self.surface = surface
-        self.mu0 = _straight_state(self.density)
+        self.mu0 = straight_state(self.density)
         self.basis = FourierDirichletBasis(DEFAULT_N_MODES if n_modes is None else n_modes, n_quad)
         self.n_modes = self.basis.n_modes
         self.size = 2 * self.basis.dim
@@ -617,6 +618,15 @@ class GalerkinRod:
         """
         from .equilibrium import solve_equilibrium
         return solve_equilibrium(self, eta, **kwargs)
+
+    @single_threaded_blas
+    def equilibria(self, etas, **kwargs):
+        """Equilibria at several amplitudes (one sign, increasing |eta|) from one march.
+
+        See :func:`galerkin_rod.equilibrium.march_equilibria`.
+        """
+        from .equilibrium import march_equilibria
+        return march_equilibria(self, etas, **kwargs)
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
                direction=+1, progress=None, **changes):

@@ -495,7 +495,7 @@ def beta2_of(params):
 FIRST_NONE, FIRST_CREASE, FIRST_ELLIPTICITY = 0.0, 1.0, 2.0
 #: Fields of the array returned by :class:`BranchSummary`.
 BRANCH_SUMMARY_FIELDS = ("first", "eta_crease", "sigma_crease", "eta_ellipticity",
-                         "sigma_ellipticity", "completed")
+                         "sigma_ellipticity", "located", "completed")
 
 
 @dataclass(frozen=True)
@@ -515,6 +515,11 @@ class BranchSummary:
         (``eta_max`` or ``max_steps``) without meeting either.
     ``eta_crease``, ``sigma_crease``, ``eta_ellipticity``, ``sigma_ellipticity``
         The located events (NaN if absent or not converged).
+    ``located``
+        1 if every crease/ellipticity event on the branch was located to the
+        continuation's ``event_tol``, 0 if one was only bracketed (its order
+        along the branch, hence ``first``, comes from the brackets; treat
+        such a classification as uncertain).
     ``completed``
         1 if the branch status is ``"completed"``, 0 if it failed after an
         event had been located.
@@ -564,6 +569,7 @@ class BranchSummary:
         for kind in ("crease", "ellipticity"):
             ev = [e for e in events if e.kind == kind and e.converged]
             out += [ev[0].eta, ev[0].sigma] if ev else [math.nan, math.nan]
+        out.append(1.0 if all(e.converged for e in events) else 0.0)
         out.append(1.0 if b.status == "completed" else 0.0)
         return np.array(out, dtype=float)
 

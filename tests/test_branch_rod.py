@@ -114,3 +114,11 @@ def test_rod_branch_round_trip(branch, tmp_path):
     back = Branch.load(path)
     assert np.array_equal(back.sigma, branch.sigma) and np.array_equal(back.solutions, branch.solutions)
     assert [e.kind for e in back.events] == [e.kind for e in branch.events]
+
+
+def test_stop_at_event_on_the_step_that_reaches_eta_max(rod):
+    """A stop_at event inside the last step (the one reaching eta_max) still ends the branch."""
+    b = rod.branch(eta_max=0.118, ds_max=0.2, ds0=0.05)
+    assert b.events_of("ellipticity"), [e.kind for e in b.events]
+    ell = b.events_of("ellipticity")[0]
+    assert b.eta[-1] == ell.eta and "stop_at" in b.stop_reason

@@ -19,7 +19,8 @@ from hypothesis import given, settings, strategies as st
 from galerkin_rod import CANONICAL, ContinuationSettings, sigma_c, sigma_of_omega, stiffnesses
 from galerkin_rod.equilibrium import EquilibriumError, solve_equilibrium
 from galerkin_rod.continuation import trace_branch
-from galerkin_rod.finite_differences import (FiniteDifferenceRod, march_equilibria, observed_order,
+from galerkin_rod.equilibrium import march_equilibria  # noqa: E402
+from galerkin_rod.finite_differences import (FiniteDifferenceRod, observed_order,
                                              richardson)
 from galerkin_rod.pitchfork import pitchfork
 from galerkin_rod.reduction import second_order_correction
