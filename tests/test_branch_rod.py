@@ -118,7 +118,7 @@ def test_rod_branch_round_trip(branch, tmp_path):
 
 def test_stop_at_event_on_the_step_that_reaches_eta_max(rod):
     """A stop_at event inside the last step (the one reaching eta_max) still ends the branch."""
-    b = rod.branch(eta_max=0.118, ds_max=0.2, ds0=0.05)
+    b = rod.branch(eta_max=0.1175)     # the step from 0.1159 crosses eta_max and the event (0.11748)
     assert b.events_of("ellipticity"), [e.kind for e in b.events]
     ell = b.events_of("ellipticity")[0]
     assert b.eta[-1] == ell.eta and "stop_at" in b.stop_reason
