@@ -22,6 +22,7 @@ from .branch import Branch, Event
 from .equilibrium import Equilibrium, EquilibriumError
 from .first_integrals import FirstIntegralRod
 from .shapes import Shape, deformed_shape
+from .sweep import SweepResult, sweep
 
 __version__ = "0.1.0"
 
@@ -31,4 +32,5 @@ __all__ = [
     "FourierDirichletBasis", "LegendreDirichletBasis", "GalerkinRod", "modal_pitchfork",
     "ContinuationSettings", "newton_equilibrium", "trace_branch", "Branch", "Event",
     "Equilibrium", "EquilibriumError", "FirstIntegralRod", "Shape", "deformed_shape",
+    "SweepResult", "sweep",
 ]
