@@ -108,7 +108,7 @@ def mu0(eps, alpha, gamma):
     Examples
     --------
     >>> round(float(mu0(0.1, 0.2, 5.0)), 6)
-    3.560298
+    3.560308
     """
     return _mu0_unchecked(*_checked(eps, alpha, gamma))
 

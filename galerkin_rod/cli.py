@@ -20,7 +20,8 @@ import numpy as np
 from . import analytic
 from .params import CANONICAL, Params
 
-__all__ = ["main", "TABLE1_ALPHA", "TABLE1_GAMMA", "TABLE1_PRINTED"]
+__all__ = ["main", "table1", "collect_claims", "claims_markdown", "TABLE1_ALPHA", "TABLE1_GAMMA",
+           "TABLE1_PRINTED"]
 
 #: Rows (alpha) and columns (gamma) of Table 1 of the paper, eps = 0.1.
 TABLE1_ALPHA = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)

@@ -144,7 +144,8 @@ class ContinuationSettings:
         Stop at ``|eta| = eta_max`` (located exactly), ``> 0``.
     sigma_bounds : (float, float)
         Stop when sigma reaches a bound (located exactly), ``lo < hi``.
-        Default: the admissible range [-1/2, 1/2] of eq. (const).
+        Default: ``(-1, 1)``, the physical range of the imbalance in the units
+        of eq. (wtot) used throughout the library (docs/errata.md, row 28).
     event_tol : float
         Width of the final eta bracket of every located event,
         ``0 < event_tol <= 1e-8``.
@@ -182,7 +183,7 @@ class ContinuationSettings:
     newton_max_iter: int = 15
     max_steps: int = 1000
     eta_max: float = 1.0
-    sigma_bounds: tuple = (-0.5, 0.5)
+    sigma_bounds: tuple = (-1.0, 1.0)
     event_tol: float = 1e-10
     event_max_iter: int = 100
     grow_factor: float = 1.5

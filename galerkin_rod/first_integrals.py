@@ -150,7 +150,7 @@ class FirstIntegralRod:
         return self._H(mu, 0.0, q, M, sigma)
 
     # -- the orbit ---------------------------------------------------------------
-    def orbit(self, mu_min, mu_max, M, sigma, v_guess=None):
+    def orbit(self, mu_min, mu_max, M, sigma, v_guess=None, margins=True):
         """Evaluate the orbit through the turning points for given M and sigma.
 
         Raises
@@ -212,6 +212,12 @@ class FirstIntegralRod:
         e = self.params.eps
         orb = Orbit(mu_min, mu_max, M, sigma, float(C), phi, mu, p, q, dxdphi, period, rotation)
         orb.extra["v"] = v
+        if margins:
+            self.add_margins(orb)
+        return orb
+
+    def add_margins(self, orb):
+        """Set ``crease_margin`` and ``legendre_margin`` (continuous minima over the orbit)."""
         orb.crease_margin = self._orbit_min(orb, self._crease_fn)
         orb.legendre_margin = self._orbit_min(orb, self._legendre_fn)
         return orb
@@ -302,7 +308,7 @@ class FirstIntegralRod:
     def _residual(self, z, eta):
         mu_min, M, sigma = z
         mu_max = self.partner(mu_min, M, sigma)
-        orb = self.orbit(mu_min, mu_max, M, sigma)
+        orb = self.orbit(mu_min, mu_max, M, sigma, margins=False)
         orb.eta = self.amplitude(orb)
         r = np.array([orb.period - 1.0, orb.rotation, orb.eta - eta])
         return r, orb
@@ -351,6 +357,7 @@ class FirstIntegralRod:
             if step < tol or (step < 1e-8 and step > 0.3 * prev):
                 r, orb = self._residual(z, eta)
                 if np.max(np.abs(r)) < 1e-9:
+                    self.add_margins(orb)
                     orb.extra["iterations"] = it + 1
                     orb.extra["residual"] = r
                     orb.extra["last_step"] = step

@@ -101,8 +101,14 @@ def _integrand(mu, theta):
 
 
 def _sample(fun, x):
-    """``fun(x)`` as a float array of the shape of ``x`` (constants broadcast)."""
-    return np.array(np.broadcast_to(np.asarray(fun(x), dtype=float), x.shape))
+    """``fun(x)`` as a float array of the shape of ``x`` (constants broadcast).
+
+    ``fun`` is called on the flattened points, so callables that accept only
+    1-D arrays (e.g. ``Equilibrium.mu``) work.
+    """
+    flat = np.ravel(x)
+    vals = np.broadcast_to(np.asarray(fun(flat), dtype=float), flat.shape)
+    return vals.reshape(np.shape(x)).copy()
 
 
 def _midline_callables(mu, theta, x):

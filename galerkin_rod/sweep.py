@@ -484,7 +484,7 @@ def sigma_c_of(params):
 def beta2_of(params):
     """``beta''(0)`` of the corrected closed form, eq. (bpp) (picklable).
 
-    ``galerkin_rod.pitchfork.pitchfork(params).beta2``; raises ``ValueError``
+    ``galerkin_rod.pitchfork(params).beta2``; raises ``ValueError``
     at ``gamma = 0`` (no bifurcation), which :func:`sweep` records.
     """
     from .pitchfork import pitchfork

@@ -122,3 +122,14 @@ def test_stop_at_event_on_the_step_that_reaches_eta_max(rod):
     assert b.events_of("ellipticity"), [e.kind for e in b.events]
     ell = b.events_of("ellipticity")[0]
     assert b.eta[-1] == ell.eta and "stop_at" in b.stop_reason
+
+
+def test_equilibrium_shape(rod):
+    """Equilibrium.shape() on a Galerkin equilibrium: midline from r' = (1/mu)(cos, sin)(theta)."""
+    eq = rod.equilibrium(0.05)
+    sh = eq.shape(n_points=401)
+    x = np.linspace(0, 1, 20001)
+    f = rod.fields(eq.a, x)
+    end = np.trapezoid(np.array([np.cos(f.theta), np.sin(f.theta)]) / f.mu, x, axis=1)
+    assert np.allclose(sh.midline[:, -1], end, atol=1e-8)
+    assert sh.apical.shape == sh.basal.shape == (2, 401)

@@ -460,7 +460,7 @@ def test_settings_frozen_and_hints():
         s.ds0 = 1.0
     with pytest.raises(ValueError, match="between ds_min and ds_max"):
         s.replace(ds0=1.0)
-    assert s.replace(ds0=0.05).ds0 == 0.05 and s.sigma_bounds == (-0.5, 0.5)
+    assert s.replace(ds0=0.05).ds0 == 0.05 and s.sigma_bounds == (-1.0, 1.0)
 
 
 def test_bad_arguments(toy):
