@@ -532,8 +532,9 @@ class BranchSummary:
     surface : {"truncated", "exact"}
     branch_kwargs : dict
         Keyword arguments of :meth:`GalerkinRod.branch`, e.g.
-        ``{"sigma_bounds": (-1.0, 1.0)}`` for the full physical range
-        (``docs/errata.md``, row 28).
+        ``{"sigma_bounds": (-0.5, 0.5)}`` to restrict the imbalance to the
+        paper's bound (the default is the physical range (-1, 1) of eq. (wtot),
+        ``docs/errata.md``, row 28).
 
     Raises
     ------

@@ -160,7 +160,8 @@ def test_branch_summary_matches_the_first_integral_crease():
 def test_branch_summary_outside_sigma_bounds_is_an_error():
     big = Params(0.3, 1.0, 20.0)
     assert sigma_c_of(big) > 0.5
-    r = sweep(BranchSummary(8), {"eps": 0.3, "alpha": 1.0, "gamma": [20.0]})
+    r = sweep(BranchSummary(8, branch_kwargs={"sigma_bounds": (-0.5, 0.5)}),
+              {"eps": 0.3, "alpha": 1.0, "gamma": [20.0]})
     assert r.errors and "outside sigma_bounds" in r.errors[0].message
     assert np.isnan(r.values).all()
 
