@@ -256,7 +256,7 @@ def main():
         "timing": f"best of >= {REPEAT} (up to 10 for runs under 1 s in total) in one process, wall clock, OPENBLAS_NUM_THREADS="
                   f"{os.environ.get('OPENBLAS_NUM_THREADS')}, set-up (sigma_c, critical vector, "
                   "pitchfork predictor) included",
-        "march": "march_equilibria: pitchfork predictor, then steps of <= 0.01 in eta with a secant "
+        "march": "march_equilibria: pitchfork predictor, then steps of <= 0.03 in eta with a secant "
                  "predictor through eta = 0.02, 0.05, 0.08, 0.1; Newton tol 1e-10 + polish",
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                     "python": platform.python_version(), "numpy": np.__version__},

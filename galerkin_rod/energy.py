@@ -279,28 +279,37 @@ class EnergyDensity:
             self._cache[key] = ps
         return ps
 
-    def partials(self, mu, p, q, sigma, indices, sigma_part=False):
-        """Several partial derivatives at once, stacked: shape ``(len(indices),) + shape``.
+    def partials_affine(self, mu, p, q, indices):
+        """``(P0, P1)`` with ``partials(..., sigma, indices) = P0 + sigma * P1``.
 
-        Same values as :meth:`partial` for each multi-index, computed from one
-        shared table of monomials (the hot path of the Galerkin gradient and
-        Hessian).
+        ``P1`` holds the derivatives of ``w_sigma``.  One shared table of
+        monomials serves both (the hot path of the Galerkin gradient and
+        Hessian, which are affine in sigma too); each array has shape
+        ``(len(indices),) + shape``.
         """
         indices = tuple(tuple(sorted(ix)) for ix in indices)
+        n = len(indices)
         shape = np.broadcast(np.asarray(mu), np.asarray(p), np.asarray(q)).shape
         if self.surface == "truncated":
-            s0, s1 = self._polyset("_w0", indices), self._polyset("_w1", indices)
             key = ("union", indices)
             both = self._cache.get(key)
             if both is None:
                 both = _PolySet([self._dpoly(w_, ix) for w_ in ("_w0", "_w1") for ix in indices])
                 self._cache[key] = both
-            B = both.monomials(mu, p, q)
-            n = len(indices)
-            C = both.C[n:] if sigma_part else both.C[:n] + sigma * both.C[n:]
-            return (C @ B).reshape((n,) + shape)
-        return np.array([self.partial(mu, p, q, sigma, ix, sigma_part) for ix in indices]).reshape(
-            (len(indices),) + shape)
+            V = (both.C @ both.monomials(mu, p, q)).reshape((2 * n,) + shape)
+            return V[:n], V[n:]
+        P0 = np.array([self.partial(mu, p, q, 0.0, ix) for ix in indices]).reshape((n,) + shape)
+        P1 = np.array([self.partial(mu, p, q, 0.0, ix, True) for ix in indices]).reshape((n,) + shape)
+        return P0, P1
+
+    def partials(self, mu, p, q, sigma, indices, sigma_part=False):
+        """Several partial derivatives at once, stacked: shape ``(len(indices),) + shape``.
+
+        Same values as :meth:`partial` for each multi-index (see
+        :meth:`partials_affine`).
+        """
+        P0, P1 = self.partials_affine(mu, p, q, indices)
+        return P1 if sigma_part else P0 + sigma * P1
 
     def __call__(self, mu, p, q, sigma):
         """``w(mu, p, q; sigma)``."""

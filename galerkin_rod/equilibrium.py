@@ -82,7 +82,7 @@ class Equilibrium:
         return deformed_shape(self.mu, self.theta, self.model.params.eps, n_points=n_points)
 
 
-def solve_equilibrium(d, eta, *, step=0.01, tol=1e-10, max_iter=25):
+def solve_equilibrium(d, eta, *, step=0.03, tol=1e-10, max_iter=25):
     """Equilibrium of ``d`` on the bifurcated branch at amplitude ``eta``.
 
     Starts from the pitchfork predictor ``a = eta u_c``,
@@ -120,7 +120,7 @@ def solve_equilibrium(d, eta, *, step=0.01, tol=1e-10, max_iter=25):
     return march_equilibria(d, [eta], step=step, tol=tol, max_iter=max_iter)[0]
 
 
-def march_equilibria(d, etas, *, step=0.01, tol=1e-10, max_iter=25, newton=None):
+def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None):
     """Equilibria at the amplitudes ``etas`` (same sign, increasing |eta|) from one march.
 
     Marches from the pitchfork predictor ``a = eta u_c``,

@@ -593,7 +593,7 @@ class FiniteDifferenceRod:
                             it, res, a, float(s), eta)
 
     @single_threaded_blas
-    def equilibria(self, etas, *, step=0.01, tol=1e-10, max_iter=25, solver="banded"):
+    def equilibria(self, etas, *, step=0.03, tol=1e-10, max_iter=25, solver="banded"):
         """Equilibria at several amplitudes from one march (see :func:`march_equilibria`).
 
         ``solver="banded"`` uses :meth:`newton_banded` (O(n) per iteration),

@@ -361,19 +361,19 @@ class GalerkinRod:
         return float(self._ops.w @ self.density(mu, p, q, sigma))
 
     def _partials12(self, a, sigma, sigma_part):
-        """First and second partials of w on the grid for state ``a`` (one evaluation).
+        """First and second partials of w on the grid for state ``a``.
 
-        The last result is cached: continuation asks for the gradient and the
-        Hessian at the same point one after the other.
+        w is affine in sigma, so one evaluation per state serves every sigma
+        and the sigma-derivatives; the last state is cached (continuation asks
+        for the gradient, the Hessian and ``gradient_sigma`` at the same point).
         """
         a = self._check_a(a)
-        key = (a.tobytes(), float(sigma), bool(sigma_part))
-        if self._last_partials is not None and self._last_partials[0] == key:
-            return self._last_partials[1]
-        d = self.density.partials(*self._args(a), sigma, _FIRST + _PAIRS, sigma_part)
-        out = (d[:3], d[3:])
-        self._last_partials = (key, out)
-        return out
+        key = a.tobytes()
+        if self._last_partials is None or self._last_partials[0] != key:
+            self._last_partials = (key, self.density.partials_affine(*self._args(a), _FIRST + _PAIRS))
+        P0, P1 = self._last_partials[1]
+        d = P1 if sigma_part else P0 + sigma * P1
+        return d[:3], d[3:]
 
     def _load(self, r):
         if self.transform == "fft":
