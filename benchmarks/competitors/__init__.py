@@ -1,0 +1,1 @@
+"""Competitor implementations for benchmarks (not library API)."""
