@@ -44,6 +44,7 @@ Run from the repository root (about 2 minutes on 2 shared cores)::
 """
 from __future__ import annotations
 
+from _timing import best_of as _best_of  # noqa: E402
 import json
 import math
 import os
@@ -96,18 +97,8 @@ OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
 
 def best_of(fn, repeat=REPEAT, budget=BUDGET, max_repeat=MAX_REPEAT):
-    """(best wall time [s], last result) of at least ``repeat`` calls of ``fn()``.
-
-    Fast jobs are repeated up to ``max_repeat`` times while the total stays
-    under ``budget`` seconds (the machine's 2 cores are shared).
-    """
-    best, out, spent, n = math.inf, None, 0.0, 0
-    while n < repeat or (spent < budget and n < max_repeat):
-        t = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t
-        best, spent, n = min(best, dt), spent + dt, n + 1
-    return best, out
+    """:func:`_timing.best_of` with this script's defaults."""
+    return _best_of(fn, repeat=repeat, budget=budget, max_repeat=max_repeat)
 
 
 def max_error(sigmas, ref):

@@ -39,6 +39,7 @@ Run from the repository root (about 5 minutes on 2 cores)::
 """
 from __future__ import annotations
 
+from _timing import best_of as _best_of  # noqa: E402
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -78,18 +79,8 @@ TARGETS = (1e-4, 1e-6, 1e-8)
 
 
 def best_of(fn, repeat=REPEAT, budget=1.0, max_repeat=10):
-    """(best wall time in s, last result) of at least ``repeat`` calls.
-
-    Cheap calls are repeated up to ``max_repeat`` times while the total stays
-    below ``budget`` seconds (the machine is shared: more samples, less noise).
-    """
-    best, out, total, k = np.inf, None, 0.0, 0
-    while k < repeat or (k < max_repeat and total < budget):
-        t = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t
-        best, total, k = min(best, dt), total + dt, k + 1
-    return best, out
+    """:func:`_timing.best_of` with this script's defaults."""
+    return _best_of(fn, repeat=repeat, budget=budget, max_repeat=max_repeat)
 
 
 def branch_error(sigmas):
