@@ -20,7 +20,10 @@ The discrete problem does not know this.  This script measures
    ``(mu'', theta'') = L^-1 (...)``) and the Jacobian of that vector field
    grow like ``(eta_e - eta)^(-1/2)``, while the second derivatives themselves
    stay bounded (the right-hand side tends to the range of L: a 0/0 singular
-   point of the first-order system, like a sonic point).
+   point of the first-order system, like a sonic point);
+4. the same first-order system solved by collocation (scipy's solve_bvp, the
+   competitor in benchmarks/competitors/solve_bvp_rod.py), continued in eta:
+   the last amplitude at which it converges and how it fails beyond.
 
 Writes ``validation/results/beyond_ellipticity.json`` and ``.png``.  Run from
 the repository root (about 1 minute)::
@@ -52,6 +55,7 @@ DEFAULT_STEPS = 30
 ETA_FIXED = [0.1160, 0.1168, 0.1175, 0.1190]
 ETA_WALK = [0.09, 0.10, 0.11, 0.113, 0.115, 0.116, 0.1163, 0.1165, 0.11655, 0.11657]
 X = np.linspace(0.0, 1.0, 2001)
+COLLOCATION_TOL, COLLOCATION_MAX_NODES, COLLOCATION_MESH = 1e-6, 20000, 401
 
 
 def eta_fold(b, start):
@@ -152,6 +156,43 @@ def singular_growth():
             "second_derivatives_exponent": fit("max_abs_second_derivatives")}
 
 
+def collocation():
+    """AUTO-style collocation: scipy's solve_bvp on the first-order system, continued in eta.
+
+    Uses the solve_bvp competitor of benchmarks/competitors/solve_bvp_rod.py (the strong form
+    y = (mu, mu', theta, theta', z) with (mu'', theta'') = L^-1 (...), 4th-order Lobatto
+    collocation, adaptive mesh).  Natural continuation to eta = 0.1165 (each solve restarted on a
+    uniform mesh of COLLOCATION_MESH nodes), then bisection on convergence up to eta_e + 2e-5.
+    """
+    from benchmarks.competitors.solve_bvp_rod import BVPError, BVPRod
+    rod = BVPRod(P)
+    etas = [0.02, 0.04, 0.06, 0.08, 0.09, 0.10, 0.11, 0.113, 0.115, 0.116, 0.1163, 0.1165]
+    x, y, p = rod.critical_guess(etas[0], COLLOCATION_MESH)
+    kw = dict(tol=COLLOCATION_TOL, max_nodes=COLLOCATION_MAX_NODES)
+    path = []
+    for eta in etas:
+        sol = rod.solve(eta, x, y, p, **kw)
+        path.append({"eta": eta, "sigma": float(sol.p[0]), "nodes": int(sol.x.size)})
+        x = np.linspace(0.0, 1.0, COLLOCATION_MESH)
+        y, p = sol.sol(x), sol.p
+    lo, hi, last, failure = etas[-1], ETA_E + 2e-5, sol, None
+    while hi - lo > 1e-8:
+        mid = 0.5 * (lo + hi)
+        xs = np.linspace(0.0, 1.0, COLLOCATION_MESH)
+        try:
+            s = rod.solve(mid, xs, last.sol(xs), last.p, **kw)
+            lo, last = mid, s
+        except BVPError as exc:
+            hi, failure = mid, {"eta": mid, "status": int(exc.status), "message": exc.message}
+    ym = last.y
+    margin = rod.density.legendre_margin(ym[0], ym[1], ym[3], float(last.p[0]))
+    return {"tol": COLLOCATION_TOL, "max_nodes": COLLOCATION_MAX_NODES, "restart_mesh": COLLOCATION_MESH,
+            "path": path, "last_converged_eta": lo, "first_failed_eta": hi,
+            "sigma_at_last_converged": float(last.p[0]), "nodes_at_last_converged": int(last.x.size),
+            "min_legendre_margin_on_mesh": float(margin.min()), "failure": failure,
+            "source": "benchmarks/competitors/solve_bvp_rod.py (BVPRod)"}
+
+
 def fold_convergence(traces):
     """Power law of eta_f(N) - eta_e and of the first stability event past ellipticity (N >= 24)."""
     sel = [t for t in traces if t["n_modes"] >= 24]
@@ -167,7 +208,7 @@ def fold_convergence(traces):
 
 
 def make_claims(res):
-    tr, fx, g = res["traces"], res["fixed_eta"], res["singular_growth"]
+    tr, fx, g, co = res["traces"], res["fixed_eta"], res["singular_growth"], res["collocation"]
     fail = {k: [r["n_modes"] for r in v if not r["converged"]] for k, v in fx.items()}
     k = "0.1168"
     ok = [r for r in fx[k] if r["converged"]]
@@ -185,6 +226,12 @@ def make_claims(res):
               f"stays bounded (max {g['rows'][-1]['max_abs_second_derivatives']:.1f}) but its Jacobian "
               f"grows like (eta_e - eta)^{g['jacobian_exponent']:.2f}",
               "-", "explained: the vector field L^-1(...) is singular at det L = 0", src),
+        claim("collocation (AUTO-like) continuation stops at the ellipticity limit",
+              "AUTO end point sigma = 0.2454470 (as reported in issue 4)",
+              f"solve_bvp (tol {co['tol']:g}): last converged eta = {co['last_converged_eta']:.7f}, "
+              f"sigma = {co['sigma_at_last_converged']:.7f}; then '{(co['failure'] or {}).get('message', '')}'",
+              f"eta_e - eta_last = {ETA_E - co['last_converged_eta']:.1e}",
+              "explained: collocation fails where det L -> 0 (continuum limit eta_e)", src),
     ]
 
 
@@ -202,6 +249,9 @@ def plot(res, claims):
             ax[1].plot(t["eta"], t["sigma"], ".-", ms=3, lw=0.8, label=f"N = {t['n_modes']}")
             ax[1].plot([t["ellipticity_eta"]], [t["ellipticity_sigma"]], "kx")
     ax[1].plot([ETA_E], [SIGMA_E], "k*", ms=10)
+    co = res["collocation"]
+    ax[1].plot([co["last_converged_eta"]], [co["sigma_at_last_converged"]], "bs", mfc="none", ms=8,
+               label="last solve_bvp solution")
     ax[1].set_xlim(0.1160, 0.1180)
     ax[1].set_ylim(0.2435, 0.2465)
     ax[1].set_xlabel("eta")
@@ -226,7 +276,7 @@ def main():
            "continuum_limit": {"eta": ETA_E, "sigma": SIGMA_E,
                                "source": "validation/results/events_continuum.json"},
            "traces": [trace(n) for n in N_LIST], "fixed_eta": fixed_eta(),
-           "singular_growth": singular_growth()}
+           "singular_growth": singular_growth(), "collocation": collocation()}
     res["fold_convergence"] = fold_convergence(res["traces"])
     res["seconds"] = time.perf_counter() - t0
     claims = make_claims(res)
@@ -241,6 +291,7 @@ def main():
             print(k, {a: b for a, b in r.items() if a != "reason"})
     print({k: v for k, v in res["singular_growth"].items() if k != "rows"})
     print(res["fold_convergence"])
+    print({k: v for k, v in res["collocation"].items() if k != "path"})
     print(f"{res['seconds']:.1f} s")
 
 

@@ -207,7 +207,8 @@ def make_claims(res):
     stab = {name: sorted({k for st in r["stability"] for k in st["n_negative_values"]}) for name, r in c.items()}
     ns = [st["n_modes"] for st in c["canonical"]["stability"]]
     s = c["canonical"]["summary"]
-    need = ", ".join(f"eta={k}: N={v['n_modes_for_1e-9']}" for k, v in s.items())
+    top = N_LIST[-1]
+    need = ", ".join(f"eta={k}: N={v['n_modes_for_1e-9'] or f'>{top}'}" for k, v in s.items())
     d16 = ", ".join(f"{k}: {v['sigma_error_default_n_modes']:.0e}" for k, v in s.items())
     src = "validation/results/branch_convergence.json"
     return [

@@ -41,7 +41,7 @@ from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
 P = CANONICAL
 N = 32
 N_EXACT_EVENTS = [16, 24, 32, 48, 64]
-ETA_FI = [0.01, 0.02, 0.03]
+ETA_FI = [0.01, 0.02, 0.03, 0.035]
 ETA_GRID = np.geomspace(1e-4, 0.04, 25)
 LEVELS = (1e-6, 1e-3)
 
