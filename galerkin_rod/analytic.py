@@ -54,35 +54,160 @@ def _checked(eps, alpha, gamma):
     )
 
 
-def _mu0_unchecked(eps, alpha, gamma):
-    """Positive root of g, eq. (mu0), by monotone Newton from above.
+def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
+                   _k32=tuple(np.float32(x) for x in (1, 3, 4, 24, 1 / 3, 1.5, 4.5, 2,
+                                                        1.78030269, 2.33189008))):
+    """Positive root of g, eq. (mu0), to about one ulp; scalars or broadcast arrays.
 
-    Write ``A = (4 - 3 alpha)/2`` and ``c = gamma/(2 eps)``; then
-    ``g(m) = m^4 - A m^3 + (A - c) m - 1``.  On ``m >= 1`` we have
-    ``g'' = 6 m (2 m - A) > 0`` (since ``A <= 2``) and ``g(1) = -c <= 0``, so
-    Newton's method started above the root decreases monotonically to it.
-    The start ``m = 1 + A/3 + c^(1/3)`` is above the root (``g > 0`` there)
-    and within a factor two of it; six steps then reach a few ulps over the
-    whole admissible range (checked by ``tests/test_analytic.py``).
+    With ``b = 3 alpha / 2`` (in [0, 3/2]), ``c = gamma / (2 eps)`` and
+    ``t = mu0 - 1``, eq. (mu0) reads ``h(t) = t (2 + t) (t^2 + b t + b) - c (1 + t)
+    = t^4 + (b + 2) t^3 + 3 b t^2 + (2 b - c) t - c = 0``.  Every term of
+    ``t (2 + t) (t^2 + b t + b)`` is positive, so the root ``t >= 0`` is well
+    conditioned in ``t`` for all (b, c) -- in ``mu`` it is not: for
+    ``alpha = 0`` and small ``c`` the quartic has a near triple root at 1.
+
+    Method (the same sequence of IEEE operations for scalars and arrays, so
+    both give identical bits):
+
+    1. float32 guess ``t0 = (t_lin^-2 + t_cub^-2)^(-1/2)``, a blend of the exact
+       root of the linear regime ``b t (2 + t) = c`` and a rational fit
+       ``s (s + a)/(s + a')``, ``s = c^(1/3)``, of the ``b = 0`` root; relative
+       error <= 3.9 %.
+    2. One float32 Laguerre step (n = 4) on ``h``: relative error <= 3e-6.
+    3. One float64 Halley step on ``h``: error <= 1 ulp of ``mu0``
+       (``tests/test_mu0_sigma_c.py`` checks 4 ulps against a long-double root).
+
+    Arrays are processed in chunks of 16384 with in-place ufuncs, so the
+    temporaries stay in cache.  Outside ``2^-40 <= c <= 2^50`` (float32 range
+    of step 1-2) a float64 version of the same steps plus a second Halley step
+    is used; ``c = 0`` gives ``mu0 = 1`` exactly and ``c >= 2^200`` the
+    asymptote ``mu0 = s + (2 - b)/3`` (relative error ``< s^-2``).
+
+    ``_epilogue`` (internal, for :func:`_sigma_c_unchecked`) receives ``t``
+    instead of ``mu0 = 1 + t`` (t carries the digits that ``1 + t`` rounds
+    away); see there for its signature.
     """
-    A = 2.0 - 1.5 * alpha
-    c = gamma / (2.0 * eps)
-    Amc = A - c
-    A3 = 3.0 * A
-    m = np.cbrt(c)
-    m += 1.0 + A / 3.0
-    for _ in range(6):
-        m2 = m * m
-        g = (m - A) * m2
-        g += Amc
-        g *= m
-        g -= 1.0
-        dg = 4.0 * m - A3
-        dg *= m2
-        dg += Amc
-        g /= dg
-        m -= g
-    return m
+    f32 = np.float32
+    ONE, THREE, FOUR, TF, THIRD, K15, K45, K2, KA, KAP = _k32
+    C_LO, C_HI, C_ASYM = 2.0 ** -40, 2.0 ** 50, 2.0 ** 200
+    KA64, KAP64 = float(KA), float(KAP)
+
+    def halley(T, q3, q2, q1, c):
+        """One Halley step on h = (((T + q3) T + q2) T + q1) T - c (scalars)."""
+        P = T + q3; D = T + P; P = P * T + q2
+        E = D + T; D = D * T + P; P = P * T + q1
+        E = E * T + D; D = D * T + P; P = P * T - c
+        return T - P * D / (D * D - E * P)
+
+    def slow(a, c, e, g):
+        """Float64 t where c is outside the float32 range (scalars, or arrays).
+
+        Same steps as the fast path in float64, plus a second Halley step; the
+        asymptote for c >= 2^200 and t = 0 for c = 0.  Identical IEEE
+        operations for scalars and arrays (np.cbrt for both).
+        """
+        arr = isinstance(c, np.ndarray)
+        if not arr and c == 0.0:
+            return 0.0
+        s = np.cbrt(0.5 * g) / np.cbrt(e)
+        t_asym = s - (1.0 + a * 1.5) / 3.0
+        if not arr and c >= C_ASYM:
+            return float(t_asym)
+        sqrt = np.sqrt if arr else math.sqrt
+        q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
+        beta = q2 / c * (1.0 / 3.0)
+        iL = sqrt((beta + 1.0) * beta) + beta
+        s = np.cbrt(c) if arr else float(np.cbrt(c))
+        iK = (s + KAP64) / ((s + KA64) * s)
+        t = 1.0 / sqrt(iK * iK + iL * iL)
+        P = t + q3; D = t + P; P = P * t + q2
+        E = D + t; D = D * t + P; P = P * t + q1
+        E = E * t + D; D = D * t + P; P = P * t - c
+        W = D * 3.0
+        t = t - P * 4.0 / (sqrt(W * W - E * P * 24.0) + D)
+        t = halley(halley(t, q3, q2, q1, c), q3, q2, q1, c)
+        if arr:
+            return np.where(c == 0.0, 0.0, np.where(c >= C_ASYM, t_asym, t))
+        return t
+
+    if np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0:
+        e, a, g = float(eps), float(alpha), float(gamma)
+        c = g / (e * 2.0)
+        c32 = f32(c)
+        if C_LO <= c32 <= C_HI:
+            a32 = f32(a)
+            p3 = a32 * K15 + K2; p2 = a32 * K45; p1 = a32 * THREE - c32
+            beta = p2 / c32 * THIRD                                  # step 1
+            iL = np.sqrt((beta + ONE) * beta) + beta
+            s = np.cbrt(c32)
+            iK = (s + KAP) / ((s + KA) * s)
+            t = ONE / np.sqrt(iK * iK + iL * iL)
+            P = t + p3; D = t + P; P = P * t + p2                    # step 2
+            E = D + t; D = D * t + P; P = P * t + p1
+            E = E * t + D; D = D * t + P; P = P * t - c32
+            W = D * THREE
+            t = t - P * FOUR / (np.sqrt(W * W - E * P * TF) + D)
+            t = halley(float(t), a * 1.5 + 2.0, a * 4.5, a * 3.0 - c, c)   # step 3
+        else:
+            t = slow(a, c, e, g)
+        if _epilogue is not None:
+            return _epilogue(t, c, e, a, g, None, None, None, 0, 1)
+        return np.float64(t + 1.0)
+
+    e, a, g = (x.ravel() for x in np.broadcast_arrays(
+        np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float)))
+    shape = np.broadcast_shapes(np.shape(eps), np.shape(alpha), np.shape(gamma))
+    n = e.size
+    out = np.empty(n)
+    chunk = min(16384, n)
+    R = [np.empty(chunk, f32) for _ in range(9)]
+    Q = [np.empty(chunk) for _ in range(9)]
+    k = [np.array(x, f32) for x in _k32]
+    ONE, THREE, FOUR, TF, THIRD, K15, K45, K2, KA, KAP = k
+    D2, D15, D45, D3 = (np.array(x) for x in (2.0, 1.5, 4.5, 3.0))
+    add, sub, mul, div, sqrt, cast = np.add, np.subtract, np.multiply, np.divide, np.sqrt, np.copyto
+    with np.errstate(all="ignore"):
+        for i in range(0, n, chunk):
+            j = min(i + chunk, n)
+            if j - i < chunk:
+                R = [x[:j - i] for x in R]
+                Q = [x[:j - i] for x in Q]
+            c32, t, p3, p2, p1, R1, R2, R3, R4 = R
+            c, T, q3, q2, q1, P, D, E, W = Q
+            e_, a_, g_ = e[i:j], a[i:j], g[i:j]
+            mul(e_, D2, c); div(g_, c, c)
+            cast(c32, c, casting="unsafe"); cast(p2, a_, casting="unsafe")
+            fast = c32.min() >= C_LO and c32.max() <= C_HI
+            mul(p2, K15, p3); add(p3, K2, p3); mul(p2, THREE, p1); sub(p1, c32, p1)
+            mul(p2, K45, p2)
+            div(p2, c32, R1); mul(R1, THIRD, R1)                     # step 1
+            add(R1, ONE, R2); mul(R2, R1, R2); sqrt(R2, R2); add(R2, R1, R2)
+            np.cbrt(c32, R3); add(R3, KA, R4); mul(R4, R3, R4)
+            add(R3, KAP, R3); div(R3, R4, R3)
+            mul(R3, R3, R3); mul(R2, R2, R2); add(R3, R2, R3); sqrt(R3, R3)
+            div(ONE, R3, t)
+            add(t, p3, R1); add(t, R1, R2); mul(R1, t, R1); add(R1, p2, R1)   # step 2
+            add(R2, t, R3); mul(R2, t, R2); add(R2, R1, R2); mul(R1, t, R1); add(R1, p1, R1)
+            mul(R3, t, R3); add(R3, R2, R3); mul(R2, t, R2); add(R2, R1, R2)
+            mul(R1, t, R1); sub(R1, c32, R1)
+            mul(R2, THREE, R4); mul(R4, R4, R4); mul(R3, R1, R3); mul(R3, TF, R3)
+            sub(R4, R3, R4); sqrt(R4, R4); add(R4, R2, R4)
+            mul(R1, FOUR, R1); div(R1, R4, R1); sub(t, R1, t)
+            cast(T, t)                                                # step 3
+            mul(a_, D15, q3); add(q3, D2, q3); mul(a_, D45, q2); mul(a_, D3, q1); sub(q1, c, q1)
+            add(T, q3, P); add(T, P, D); mul(P, T, P); add(P, q2, P)
+            add(D, T, E); mul(D, T, D); add(D, P, D); mul(P, T, P); add(P, q1, P)
+            mul(E, T, E); add(E, D, E); mul(D, T, D); add(D, P, D); mul(P, T, P); sub(P, c, P)
+            mul(E, P, E); mul(D, D, W); sub(W, E, W); mul(P, D, P); div(P, W, P); sub(T, P, T)
+            bad = None
+            if not fast:
+                bad = np.flatnonzero((c32 < C_LO) | (c32 > C_HI))
+                T[bad] = slow(a_[bad], c[bad], e_[bad], g_[bad])
+            if _epilogue is None:
+                add(T, 1.0, out[i:j])
+            else:
+                _epilogue(T, c, e_, a_, g_, out[i:j], (q3, q2, q1, P, D), bad, i, j)
+    return out.reshape(shape)
 
 
 def mu0(eps, alpha, gamma):
@@ -152,27 +277,74 @@ def stiffnesses(eps, alpha, gamma):
 
 
 def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
-    m = _mu0_unchecked(eps, alpha, gamma)
-    # sigma_c = sqrt((omega^2 C22 + C11) C33) / C13, with C33/C13^2 = 2 eps mu0^2 / (3 gamma^2)
-    m4 = m * m
-    m4 *= m4
-    C11 = (gamma - (4.0 - 3.0 * alpha) * eps) * m
-    C11 += 3.0 * eps
-    C11 /= m4
-    C11 += eps
-    C11 *= 2.0
-    C22 = 3.0 * gamma * m
-    C22 += alpha * eps
-    C22 *= (omega**2 / 12.0) * eps * eps
-    C22 += C11
-    C22 *= (2.0 / 3.0) * eps
-    if isinstance(C22, np.ndarray):
-        np.sqrt(C22, out=C22)
-    else:
-        C22 = math.sqrt(C22)
-    C22 *= m
-    with np.errstate(divide="ignore"):
-        return C22 / gamma
+    """sigma(omega) = sqrt((omega^2 C22 + C11) C33) / C13 at the root of eq. (mu0).
+
+    With ``t = mu0 - 1``, ``m = mu0``, ``c = gamma / (2 eps)``, eq. (CC) and the
+    root relation ``c m = t (2 + t) (t^2 + b m)`` give ``C11 = 2 eps
+    (3 alpha m^3 / 2 + t^2 (6 + 8 t + 3 t^2)) / m^4`` (every term positive; the
+    printed form cancels for small ``gamma`` and ``alpha``), and with
+    ``C33 / C13^2 = 2 eps m^2 / (3 gamma^2)``::
+
+        sigma = sqrt(N) / (c m),
+        N = alpha m^3 + t^2 (2 + 8 t/3 + t^2) + (omega eps)^2/72 (alpha + 6 c m) m^4.
+
+    ``t`` comes from :func:`_mu0_unchecked` (its chunks, so everything stays
+    in cache), the formula is evaluated in the same order for scalars and
+    arrays; ``gamma = 0`` gives ``inf``; for ``c >= 2^200`` a rescaled form of
+    ``N / (c m)^2`` avoids overflow.  ``omega`` broadcasts with the parameters.
+    """
+    C_ASYM = 2.0 ** 200
+
+    def asym(t, a, e, g, k):
+        """sigma for c >= 2^200: N / (c m)^2 rescaled by s = c^(1/3) (c may overflow)."""
+        s = np.cbrt(0.5 * g) / np.cbrt(e)
+        m = t + 1.0
+        i_s = 1.0 / s
+        i_s2 = i_s * i_s
+        r = m * i_s
+        u = t * i_s2 * i_s * (t / m)
+        y = (a * r * (i_s2 * i_s2) + u * u * ((8.0 / 3.0) / t + 2.0 / (t * t) + 1.0)
+             + e * e * k * (a * (r * i_s2) * (r * i_s2) + 6.0 * r * r * r))
+        return np.sqrt(y)
+
+    def epilogue(t, c, e, a, g, out, work, bad, i, j):
+        k = e72 if np.ndim(e72) == 0 else e72[i:j]
+        if out is None:                                        # scalar (same order)
+            if c == 0.0:
+                return np.float64(math.inf)
+            if c >= C_ASYM:
+                return np.float64(asym(t, a, e, g, k))
+            m = t + 1.0
+            cm = c * m
+            y = (((cm * 6.0 + a) * (e * e * k)) * m + a) * m * m * m \
+                + (((t + 8.0 / 3.0) * t + 2.0) * t) * t
+            return np.float64(math.sqrt(y) / cm)
+        M, CM, Y, E2, S = work
+        np.add(t, 1.0, M); np.multiply(c, M, CM)
+        np.multiply(CM, 6.0, Y); np.add(Y, a, Y)
+        np.multiply(e, e, E2); np.multiply(E2, k, E2); np.multiply(Y, E2, Y)
+        np.multiply(Y, M, Y); np.add(Y, a, Y); np.multiply(Y, M, Y)
+        np.multiply(Y, M, Y); np.multiply(Y, M, Y)
+        np.add(t, 8.0 / 3.0, S); np.multiply(S, t, S); np.add(S, 2.0, S)
+        np.multiply(S, t, S); np.multiply(S, t, S); np.add(Y, S, Y)
+        np.sqrt(Y, Y); np.divide(Y, CM, out)
+        if bad is not None:
+            cb = c[bad]
+            big = bad[cb >= C_ASYM]
+            if big.size:
+                out[big] = asym(t[big], a[big], e[big], g[big],
+                                k if np.ndim(k) == 0 else k[big])
+            out[bad[cb == 0.0]] = math.inf
+
+    if np.ndim(omega) == 0:
+        w = float(omega)
+        e72 = w * w / 72.0
+        return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
+    eps, alpha, gamma, omega = np.broadcast_arrays(
+        np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float),
+        np.asarray(omega, float))
+    e72 = (omega * omega / 72.0).ravel()
+    return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
 
 
 def sigma_c(eps, alpha, gamma):

@@ -848,6 +848,10 @@ def _start(tr, sigma_c):
                              "pass sigma_c=...")
         sigma_c = d.sigma_c()
     sigma_c = check_scalar("sigma_c", sigma_c)
+    lo, hi = tr.s.sigma_bounds
+    if not lo < sigma_c < hi:
+        raise ValueError(f"sigma_c = {sigma_c!r} is outside sigma_bounds = {tr.s.sigma_bounds!r}: "
+                         "there is no branch to trace in that range (widen sigma_bounds)")
     c_given = np.asarray(d.critical_vector(), float) if hasattr(d, "critical_vector") else None
 
     def crit_eig(s):

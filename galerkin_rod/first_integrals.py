@@ -372,19 +372,63 @@ class FirstIntegralRod:
         M = float(self.w.partial(self.mu0, 0.0, 0.0, sigma, (2,)))
         return (self.mu0 - abs(eta), M, sigma)
 
-    def walk(self, etas, guess=None):
+    def walk(self, etas, guess=None, min_step=1e-7):
         """Solve at an increasing sequence of amplitudes, each from the previous one.
 
         Starts from the small-amplitude guess at ``etas[0]`` unless ``guess``
-        is given; returns the list of orbits.
+        is given.  When a solve fails, intermediate amplitudes are inserted
+        (the step is halved, down to ``min_step``) before giving up.
+
+        Returns
+        -------
+        list of Orbit
+            One per requested amplitude.
+
+        Raises
+        ------
+        FirstIntegralError
+            If even steps of ``min_step`` fail (e.g. past the ellipticity limit).
         """
         out = []
         g = self.guess_small_amplitude(etas[0]) if guess is None else guess
-        for eta in etas:
-            orb = self.solve(float(eta), g)
-            g = (orb.mu_min, orb.M, orb.sigma)
-            out.append(orb)
+        at, inc = None, None          # last solved amplitude and the step that reached it
+        for target in (float(e) for e in etas):
+            e = target
+            while True:
+                try:
+                    orb = self.solve(e, g)
+                except FirstIntegralError:
+                    if at is None or abs(e - at) < 2.0 * min_step:
+                        raise
+                    e = at + 0.5 * (e - at)           # halve the step and retry
+                    continue
+                g, inc, at = (orb.mu_min, orb.M, orb.sigma), (None if at is None else e - at), e
+                if e == target:
+                    out.append(orb)
+                    break
+                e = target if inc is None else (min(target, at + 2.0 * inc) if target > at
+                                                else max(target, at + 2.0 * inc))
         return out
+
+    def last_solvable(self, eta_lo, eta_hi, guess=None, xtol=1e-9):
+        """The largest amplitude in [eta_lo, eta_hi] reachable by a march (bisection on existence).
+
+        Returns ``(eta, orbit)``; beyond it Newton finds no smooth orbit.
+        """
+        orb = self.walk([eta_lo], guess)[-1]
+        lo, hi = eta_lo, eta_hi
+        while hi - lo > xtol:
+            mid = 0.5 * (lo + hi)
+            try:
+                o = self.solve(mid, (orb.mu_min, orb.M, orb.sigma))
+                ok = o.legendre_margin > 0
+            except FirstIntegralError:
+                ok = False
+            if ok:
+                lo, orb = mid, o
+            else:
+                hi = mid
+        return lo, orb
 
     def guess_from_fields(self, mu, p, q, sigma):
         """Newton guess ``(mu_min, mu_max, M, sigma)`` from sampled fields of an equilibrium."""
@@ -450,8 +494,9 @@ def _trig_interp(samples, phi):
 class ContinuumEvent:
     """An event located on the continuum branch by the first-integral route.
 
-    ``error`` is an estimate of the error in ``eta`` (difference between two
-    node counts, plus the bracketing width).
+    ``error`` is an estimate of the error in ``eta`` and ``sigma_error`` of
+    the error in ``sigma`` (differences between two node counts and between
+    extrapolation fits, plus the bracketing width).
     """
 
     kind: str
@@ -459,6 +504,7 @@ class ContinuumEvent:
     sigma: float
     error: float
     message: str
+    sigma_error: float = math.nan
 
 
 def _locate_crease(rod, eta_lo, eta_hi, guess, xtol):
@@ -476,7 +522,17 @@ def _locate_crease(rod, eta_lo, eta_hi, guess, xtol):
     return eta, orb
 
 
-def locate_crease(params, eta_lo, eta_hi, guess=None, n_nodes=(256, 512), xtol=1e-12):
+def _walk_to(rod, eta, guess):
+    """Guess ``(mu_min, M, sigma)`` at ``eta`` by a march from eta = 0.03 (or from ``guess``)."""
+    if guess is not None:
+        return guess
+    etas = np.linspace(0.03, eta, max(2, int((eta - 0.03) / 0.01) + 2)) if eta > 0.03 else [eta]
+    o = rod.walk(etas)[-1]
+    return (o.mu_min, o.M, o.sigma)
+
+
+def locate_crease(params, eta_lo, eta_hi, guess=None, n_nodes=(256, 512), xtol=1e-12,
+                  surface="truncated"):
     """Continuum location of the first crease (a face fibre reaches zero length).
 
     The test function is ``min over the orbit of 1 - (eps/2) mu^2 |theta'|``
@@ -486,65 +542,72 @@ def locate_crease(params, eta_lo, eta_hi, guess=None, n_nodes=(256, 512), xtol=1
     """
     out = []
     for n in n_nodes:
-        rod = FirstIntegralRod(params, n_nodes=n)
-        if guess is None:
-            o = rod.walk(np.linspace(0.03, eta_lo, max(2, int((eta_lo - 0.03) / 0.01) + 2)))[-1]
-            g = (o.mu_min, o.M, o.sigma)
-        else:
-            g = guess
-        out.append(_locate_crease(rod, eta_lo, eta_hi, g, xtol))
-    (e1, _), (e2, orb) = out
-    return ContinuumEvent("crease", e2, orb.sigma, abs(e2 - e1) + xtol,
-                          "a face fibre reaches zero length (det F = 0)")
+        rod = FirstIntegralRod(params, surface=surface, n_nodes=n)
+        out.append(_locate_crease(rod, eta_lo, eta_hi, _walk_to(rod, eta_lo, guess), xtol))
+    (e1, o1), (e2, orb) = out
+    return ContinuumEvent("crease", e2, float(orb.sigma), abs(e2 - e1) + xtol,
+                          "a face fibre reaches zero length (det F = 0)",
+                          abs(float(orb.sigma) - float(o1.sigma)) + 1e-12)
 
 
-def locate_ellipticity_limit(params, eta_lo, eta_hi, guess=None, n_nodes=(512, 1024), xtol=1e-9):
+def _root_of_fit(e, y, degree, c):
+    """Root nearest to the data of the degree-``degree`` fit of y(e), abscissae centred at c."""
+    r = np.roots(np.polyfit(e - c, y, degree))
+    r = r[np.isreal(r)].real
+    return float(c + r[np.argmin(np.abs(r))]) if r.size else math.nan
+
+
+def _extrapolate_limit(rod, eta_f, orb, window, n_grid):
+    """eta and sigma where the Legendre margin vanishes, from orbits marched up to eta_f."""
+    grid = np.linspace(eta_f - window, eta_f, n_grid)
+    pts = []
+    start = rod.walk([grid[0] - window], (orb.mu_min, orb.M, orb.sigma))[-1]
+    g = (start.mu_min, start.M, start.sigma)
+    for eta in grid[:-1]:
+        try:
+            o = rod.solve(float(eta), g)
+        except FirstIntegralError:
+            break
+        g = (o.mu_min, o.M, o.sigma)
+        pts.append((eta, o.legendre_margin ** 2, o.sigma))
+    pts.append((eta_f, orb.legendre_margin ** 2, orb.sigma))
+    e, m2, s = (np.array(v) for v in zip(*pts))
+    c = e[-1]
+    fits = [_root_of_fit(e[-4:], m2[-4:], 1, c), _root_of_fit(e, m2, 2, c), _root_of_fit(e, m2, 3, c)]
+    est = fits[1]
+    sig2 = float(np.polyval(np.polyfit(e - c, s, 2), est - c))
+    sig3 = float(np.polyval(np.polyfit(e - c, s, 3), est - c))
+    return est, max(abs(f - est) for f in fits), sig2, abs(sig2 - sig3)
+
+
+def locate_ellipticity_limit(params, eta_lo, eta_hi, guess=None, n_nodes=(512, 1024), xtol=1e-9,
+                             window=6e-5, n_grid=13, surface="truncated"):
     """Continuum end of the smooth branch, where the Legendre matrix becomes singular.
 
     Smooth orbits exist for eta below the limit and not above it; the
-    normalised Legendre margin ``m(eta) = min det L / (w_pp w_qq)`` vanishes
-    like ``sqrt(eta_e - eta)`` there.  The limit is found by bisection on
-    existence and refined by extrapolating ``m^2`` (linear and quadratic fits
-    through the last solvable points; their difference enters the error).
+    normalised Legendre margin ``m(eta)`` (:meth:`EnergyDensity.legendre_margin`)
+    vanishes like ``sqrt(eta_e - eta)`` there.  Steps:
+
+    1. march up from ``eta_lo`` and bisect on existence to the last solvable
+       amplitude ``eta_f`` (Newton stops converging a little before the limit);
+    2. solve on a uniform grid of width ``window`` below ``eta_f``, marching up;
+    3. fit ``m^2`` with polynomials of degree 1 (last 4 points), 2 and 3; the
+       degree-2 root is the estimate, the spread of the roots its fit error;
+       ``sigma`` is extrapolated with degree 2 and 3 fits of ``sigma(eta)``;
+    4. repeat at two node counts; the differences enter ``error`` and
+       ``sigma_error``.
     """
     results = []
     for n in n_nodes:
-        rod = FirstIntegralRod(params, n_nodes=n)
-        if guess is None:
-            orb = rod.walk(np.linspace(0.03, eta_lo, max(2, int((eta_lo - 0.03) / 0.01) + 2)))[-1]
-        else:
-            orb = rod.solve(eta_lo, guess)
-        lo, hi = eta_lo, eta_hi
-        pts = [(lo, orb.crease_margin, orb.legendre_margin, orb.sigma)]
-        best = orb
-        while hi - lo > xtol:
-            mid = 0.5 * (lo + hi)
-            try:
-                o = rod.solve(mid, (best.mu_min, best.M, best.sigma))
-                ok = o.legendre_margin > 0
-            except FirstIntegralError:
-                ok = False
-            if ok:
-                lo, best = mid, o
-                pts.append((mid, o.crease_margin, o.legendre_margin, o.sigma))
-            else:
-                hi = mid
-        pts.sort()
-        e = np.array([p[0] for p in pts[-6:]])
-        m2 = np.array([p[2] for p in pts[-6:]]) ** 2
-        s = np.array([p[3] for p in pts[-6:]])
-        c = e[-1]  # centre the abscissae: the fits are then well conditioned
-        lin = np.polyfit(e[-3:] - c, m2[-3:], 1)
-        quad = np.polyfit(e - c, m2, 2) if e.size >= 4 else lin
-        r_lin = -lin[1] / lin[0]
-        roots = np.roots(quad)
-        roots = roots[np.isreal(roots)].real
-        r_quad = roots[np.argmin(np.abs(roots - r_lin))] if roots.size else r_lin
-        eta_e = c + 0.5 * (r_lin + r_quad)
-        sig = np.polyval(np.polyfit(e - c, s, min(2, e.size - 1)), eta_e - c)
-        results.append((eta_e, sig, abs(r_lin - r_quad) + (hi - lo), lo, best))
-    (e1, s1, err1, *_), (e2, s2, err2, lo, best) = results
+        rod = FirstIntegralRod(params, surface=surface, n_nodes=n)
+        eta_f, orb = rod.last_solvable(eta_lo, eta_hi, _walk_to(rod, eta_lo, guess), xtol)
+        est, spread, sig, sig_spread = _extrapolate_limit(rod, eta_f, orb, window, n_grid)
+        results.append((est, spread, sig, sig_spread, eta_f, orb))
+    (e1, _, s1, _, _, _), (e2, spread, s2, sig_spread, eta_f, orb) = results
+    eta_err = spread + abs(e2 - e1) + xtol
+    slope = abs(orb.sigma - s2) / max(abs(e2 - eta_f), 1e-12)
     return ContinuumEvent(
-        "ellipticity", e2, float(s2), abs(e2 - e1) + err2,
+        "ellipticity", e2, s2, eta_err,
         f"the Legendre matrix of w in (mu', theta') becomes singular; last smooth orbit at "
-        f"eta = {lo:.10f} (sigma = {best.sigma:.10f}, margin {best.legendre_margin:.2e})")
+        f"eta = {eta_f:.10f} (sigma = {orb.sigma:.10f}, margin {orb.legendre_margin:.2e})",
+        sig_spread + abs(s2 - s1) + slope * eta_err)

@@ -56,11 +56,13 @@ __all__ = [
 ]
 
 #: Default number of Fourier modes per field.  The straight-state quantities
-#: of issue 3 (sigma_c, u_c, the pitchfork coefficients) are exact for any
-#: ``n_modes >= 2``; 16 resolves sigma(eta) on the primary branch to
-#: <= 3e-8 for eta <= 0.10 at the canonical parameters
-#: (validation/convergence_modes.py, docs/galerkin.md).
-DEFAULT_N_MODES = 16
+#: (sigma_c, u_c, the pitchfork coefficients) are exact for any
+#: ``n_modes >= 2``; 24 resolves sigma(eta) on the canonical primary branch to
+#: 1e-9 for eta <= 0.10 (86 % of the way to the ellipticity limit at 0.1166),
+#: where 16 reaches 1e-9 only up to eta = 0.08.  Closer to the limit the
+#: continuum solution loses smoothness and 1e-9 needs N = 40 (eta = 0.11) and
+#: 64 (eta = 0.115) (validation/branch_convergence.py, docs/branch.md).
+DEFAULT_N_MODES = 24
 #: ``transform="auto"`` uses the FFT route for ``n_modes >= FFT_CROSSOVER_N``
 #: (measured by benchmarks/bench_transforms.py; see docs/galerkin.md).
 FFT_CROSSOVER_N = 32

@@ -78,3 +78,16 @@ def test_bad_node_counts():
         FirstIntegralRod(CANONICAL, n_nodes=3)
     with pytest.raises(ValueError, match="must be even"):
         FirstIntegralRod(CANONICAL, n_nodes=65)
+
+
+def test_walk_halves_its_step_near_the_limit():
+    """A march straight to eta = 0.1165 fails from 0.03; walk() inserts smaller steps."""
+    rod = FirstIntegralRod(CANONICAL, n_nodes=128)
+    o = rod.walk([0.03, 0.1165])[-1]
+    assert o.eta == pytest.approx(0.1165, abs=1e-10) and 0 < o.legendre_margin < 0.1
+
+
+def test_sigma_c_outside_bounds_is_a_clear_error():
+    from galerkin_rod import GalerkinRod
+    with pytest.raises(ValueError, match="outside sigma_bounds"):
+        GalerkinRod(Params(0.3, 1.0, 0.3), 8).branch()

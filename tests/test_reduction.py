@@ -138,7 +138,7 @@ def test_canonical_values():
     pf = GalerkinRod(CANONICAL).pitchfork()
     assert pf.sigma_c == pytest.approx(0.2706988912966845, rel=1e-13)
     assert pf.beta2 < 0
-    assert pf.details["n_modes"] == 16
+    assert pf.details["n_modes"] == 24
 
 
 def test_needs_two_modes():
