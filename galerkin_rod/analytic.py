@@ -130,10 +130,11 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
             return np.where(c == 0.0, 0.0, np.where(c >= C_ASYM, t_asym, t))
         return t
 
-    if np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0:
+    if (type(eps) is float and type(alpha) is float and type(gamma) is float) or (
+            np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0):
         e, a, g = float(eps), float(alpha), float(gamma)
         c = g / (e * 2.0)
-        c32 = f32(c)
+        c32 = f32(c) if c < 2.0 ** 51 else f32(math.inf)     # no overflow warning
         if C_LO <= c32 <= C_HI:
             a32 = f32(a)
             p3 = a32 * K15 + K2; p2 = a32 * K45; p1 = a32 * THREE - c32
@@ -308,7 +309,7 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
         return np.sqrt(y)
 
     def epilogue(t, c, e, a, g, out, work, bad, i, j):
-        k = e72 if np.ndim(e72) == 0 else e72[i:j]
+        k = e72 if type(e72) is float else e72[i:j]
         if out is None:                                        # scalar (same order)
             if c == 0.0:
                 return np.float64(math.inf)
@@ -333,10 +334,10 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
             big = bad[cb >= C_ASYM]
             if big.size:
                 out[big] = asym(t[big], a[big], e[big], g[big],
-                                k if np.ndim(k) == 0 else k[big])
+                                k if type(k) is float else k[big])
             out[bad[cb == 0.0]] = math.inf
 
-    if np.ndim(omega) == 0:
+    if type(omega) is float or np.ndim(omega) == 0:
         w = float(omega)
         e72 = w * w / 72.0
         return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
