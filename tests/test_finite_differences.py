@@ -126,11 +126,8 @@ def test_discrete_sigma_c_is_the_closed_form_with_omega_h(n):
 @given(p=params(), n=st.integers(16, 60))
 @settings(max_examples=_examples(0.6))
 def test_discrete_sigma_c_is_the_closed_form_with_omega_h_over_parameters(p, n):
-    # rel 1e-7, not rounding: analytic.mu0 (inside sigma_of_omega) is only accurate to
-    # ~5e-9 relative at the corner eps = 0.3, gamma = 0.3 of this box (6 Newton steps from
-    # above are too few there), while the rod's mu0 is polished on d_1 w to rounding
     rod = FiniteDifferenceRod(p, n)
-    assert rod.sigma_c() == pytest.approx(_closed_form_sigma_h(p, n), rel=1e-7)
+    assert rod.sigma_c() == pytest.approx(_closed_form_sigma_h(p, n), rel=1e-11)
 
 
 def test_critical_vector_is_the_sampled_mode_with_kappa_h():
