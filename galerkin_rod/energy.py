@@ -95,7 +95,7 @@ class _PolySet:
     monomials of all polynomials: one power table, one matrix product.
     """
 
-    __slots__ = ("exps", "C")
+    __slots__ = ("exps", "C", "_E", "_krange")
 
     def __init__(self, polys):
         exps = sorted({tuple(e) for poly in polys for e in poly.e})
@@ -105,39 +105,38 @@ class _PolySet:
             for c, e in zip(poly.c, poly.e):
                 C[r, col[tuple(e)]] += c
         self.exps, self.C = exps, C
+        self._E = np.array(exps, dtype=np.int64).reshape(-1, 3)
+        k = self._E[:, 0]
+        self._krange = (min(0, int(k.min(initial=0))), max(0, int(k.max(initial=0))))
 
     def monomials(self, mu, p, q):
-        """Matrix of the union monomials, shape ``(n_monomials, size)``."""
+        """Matrix of the union monomials, shape ``(n_monomials, size)``.
+
+        Power tables of mu (by repeated multiplication), p and q are built
+        once and the monomials gathered from them in three vectorised steps.
+        """
         mu, p, q = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(mu, p, q))
-        pw = {0: np.ones_like(mu), 1: mu}
-        inv = None
-        pp, qq = {0: None, 1: p}, {0: None, 1: q}
-        B = np.empty((len(self.exps), mu.size))
-        for t, (k, i, j) in enumerate(self.exps):
-            if k not in pw:
-                if k < 0:
-                    if inv is None:
-                        inv = 1.0 / mu
-                        pw[-1] = inv
-                    kk = -1
-                    while kk > k:
-                        pw[kk - 1] = pw[kk] * inv
-                        kk -= 1
-                else:
-                    kk = max(e for e in pw if e >= 0)
-                    while kk < k:
-                        pw[kk + 1] = pw[kk] * mu
-                        kk += 1
-            row = pw[k]
-            if i:
-                if i not in pp:
-                    pp[i] = p**i
-                row = row * pp[i]
-            if j:
-                if j not in qq:
-                    qq[j] = q**j
-                row = row * qq[j]
-            B[t] = row
+        E = self._E
+        kmin, kmax = self._krange
+        table = np.empty((kmax - kmin + 1, mu.size))
+        table[-kmin] = 1.0
+        if kmax > 0:
+            table[1 - kmin] = mu
+            for k in range(2, kmax + 1):
+                np.multiply(table[k - 1 - kmin], mu, out=table[k - kmin])
+        if kmin < 0:
+            np.divide(1.0, mu, out=table[-1 - kmin])
+            for k in range(-2, kmin - 1, -1):
+                np.multiply(table[k + 1 - kmin], table[-1 - kmin], out=table[k - kmin])
+        B = table[E[:, 0] - kmin]
+        for slot, v in ((1, p), (2, q)):
+            imax = int(E[:, slot].max(initial=0))
+            if imax:
+                pw = np.empty((imax + 1, mu.size))
+                pw[0] = 1.0
+                for i in range(1, imax + 1):
+                    pw[i] = pw[i - 1] * v
+                B *= pw[E[:, slot]]
         return B
 
 

@@ -570,14 +570,32 @@ class GalerkinRod:
         j = int(np.argmin(vals))
         h = 1.0 / vals.size
 
-        def g(x):
-            r = self.fields(a, np.array([x]))
-            return float(fn(r.mu, r.mu_x, r.theta_x)[0])
+        g = self._point_fields_fn(a, fn)
 
         from scipy.optimize import minimize_scalar
         res = minimize_scalar(g, bounds=(f.x[j] - h, f.x[j] + h), method="bounded",
                               options={"xatol": 1e-9})
         return float(min(res.fun, vals[j]))
+
+    def _point_fields_fn(self, a, fn):
+        """``x -> fn(mu(x), mu'(x), theta'(x))`` for one point (the orbit-minimum refinement).
+
+        Direct trigonometric sums, cheaper than :meth:`fields` for a single x.
+        """
+        a = self._check_a(a)
+        n, N, om = self.basis.dim, self.n_modes, self.basis.omega
+        xs, xc, ts, tc = a[:N], a[N:n], a[n:n + N], a[n + N:]
+        oxs, oxc, ots, otc = om * xs, om * xc, om * ts, om * tc
+        mu0 = self.mu0
+
+        def g(x):
+            s, c = np.sin(om * x), np.cos(om * x)
+            mu = mu0 + s @ xs + (1.0 - c) @ xc
+            p = c @ oxs + s @ oxc
+            q = c @ ots + s @ otc
+            return float(fn(np.array([mu]), np.array([p]), np.array([q]))[0])
+
+        return g
 
     def crease_margin(self, a, sigma=None):
         """``min_x 1 - (eps/2) mu^2 |theta'|``: zero when a face fibre reaches zero length.
