@@ -55,8 +55,7 @@ def _checked(eps, alpha, gamma):
 
 
 def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
-                   _k32=tuple(np.float32(x) for x in (1, 3, 4, 24, 1 / 3, 1.5, 4.5, 2,
-                                                        1.78030269, 2.33189008))):
+                   _k32=tuple(np.float32(x) for x in (1, 3, 4, 24, 1 / 3, 1.78030269, 2.33189008))):
     """Positive root of g, eq. (mu0), to about one ulp; scalars or broadcast arrays.
 
     With ``b = 3 alpha / 2`` (in [0, 3/2]), ``c = gamma / (2 eps)`` and
@@ -88,7 +87,7 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
     away); see there for its signature.
     """
     f32 = np.float32
-    ONE, THREE, FOUR, TF, THIRD, K15, K45, K2, KA, KAP = _k32
+    ONE, THREE, FOUR, TF, THIRD, KA, KAP = _k32
     C_LO, C_HI, C_ASYM = 2.0 ** -40, 2.0 ** 50, 2.0 ** 200
     KA64, KAP64 = float(KA), float(KAP)
 
@@ -136,8 +135,8 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
         c = g / (e * 2.0)
         c32 = f32(c) if c < 2.0 ** 51 else f32(math.inf)     # no overflow warning
         if C_LO <= c32 <= C_HI:
-            a32 = f32(a)
-            p3 = a32 * K15 + K2; p2 = a32 * K45; p1 = a32 * THREE - c32
+            q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
+            p3, p2, p1 = f32(q3), f32(q2), f32(q1)
             beta = p2 / c32 * THIRD                                  # step 1
             iL = np.sqrt((beta + ONE) * beta) + beta
             s = np.cbrt(c32)
@@ -148,7 +147,7 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
             E = E * t + D; D = D * t + P; P = P * t - c32
             W = D * THREE
             t = t - P * FOUR / (np.sqrt(W * W - E * P * TF) + D)
-            t = halley(float(t), a * 1.5 + 2.0, a * 4.5, a * 3.0 - c, c)   # step 3
+            t = halley(float(t), q3, q2, q1, c)                      # step 3
         else:
             t = slow(a, c, e, g)
         if _epilogue is not None:
@@ -164,9 +163,10 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
     R = [np.empty(chunk, f32) for _ in range(9)]
     Q = [np.empty(chunk) for _ in range(9)]
     k = [np.array(x, f32) for x in _k32]
-    ONE, THREE, FOUR, TF, THIRD, K15, K45, K2, KA, KAP = k
+    ONE, THREE, FOUR, TF, THIRD, KA, KAP = k
     D2, D15, D45, D3 = (np.array(x) for x in (2.0, 1.5, 4.5, 3.0))
     add, sub, mul, div, sqrt, cast = np.add, np.subtract, np.multiply, np.divide, np.sqrt, np.copyto
+    minimum, maximum = np.minimum.reduce, np.maximum.reduce
     with np.errstate(all="ignore"):
         for i in range(0, n, chunk):
             j = min(i + chunk, n)
@@ -177,10 +177,10 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
             c, T, q3, q2, q1, P, D, E, W = Q
             e_, a_, g_ = e[i:j], a[i:j], g[i:j]
             mul(e_, D2, c); div(g_, c, c)
-            cast(c32, c, casting="unsafe"); cast(p2, a_, casting="unsafe")
-            fast = c32.min() >= C_LO and c32.max() <= C_HI
-            mul(p2, K15, p3); add(p3, K2, p3); mul(p2, THREE, p1); sub(p1, c32, p1)
-            mul(p2, K45, p2)
+            mul(a_, D15, q3); add(q3, D2, q3); mul(a_, D45, q2); mul(a_, D3, q1); sub(q1, c, q1)
+            cast(c32, c, casting="unsafe"); cast(p3, q3, casting="unsafe")
+            cast(p2, q2, casting="unsafe"); cast(p1, q1, casting="unsafe")
+            fast = minimum(c32) >= C_LO and maximum(c32) <= C_HI
             div(p2, c32, R1); mul(R1, THIRD, R1)                     # step 1
             add(R1, ONE, R2); mul(R2, R1, R2); sqrt(R2, R2); add(R2, R1, R2)
             np.cbrt(c32, R3); add(R3, KA, R4); mul(R4, R3, R4)
@@ -195,7 +195,6 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
             sub(R4, R3, R4); sqrt(R4, R4); add(R4, R2, R4)
             mul(R1, FOUR, R1); div(R1, R4, R1); sub(t, R1, t)
             cast(T, t)                                                # step 3
-            mul(a_, D15, q3); add(q3, D2, q3); mul(a_, D45, q2); mul(a_, D3, q1); sub(q1, c, q1)
             add(T, q3, P); add(T, P, D); mul(P, T, P); add(P, q2, P)
             add(D, T, E); mul(D, T, D); add(D, P, D); mul(P, T, P); add(P, q1, P)
             mul(E, T, E); add(E, D, E); mul(D, T, D); add(D, P, D); mul(P, T, P); sub(P, c, P)
@@ -317,13 +316,13 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
                 return np.float64(asym(t, a, e, g, k))
             m = t + 1.0
             cm = c * m
-            y = (((cm * 6.0 + a) * (e * e * k)) * m + a) * m * m * m \
+            y = ((((cm * 6.0 + a) * e) * e * k) * m + a) * m * m * m \
                 + (((t + 8.0 / 3.0) * t + 2.0) * t) * t
             return np.float64(math.sqrt(y) / cm)
-        M, CM, Y, E2, S = work
+        M, CM, Y, S = work[:4]
         np.add(t, 1.0, M); np.multiply(c, M, CM)
         np.multiply(CM, 6.0, Y); np.add(Y, a, Y)
-        np.multiply(e, e, E2); np.multiply(E2, k, E2); np.multiply(Y, E2, Y)
+        np.multiply(Y, e, Y); np.multiply(Y, e, Y); np.multiply(Y, k, Y)
         np.multiply(Y, M, Y); np.add(Y, a, Y); np.multiply(Y, M, Y)
         np.multiply(Y, M, Y); np.multiply(Y, M, Y)
         np.add(t, 8.0 / 3.0, S); np.multiply(S, t, S); np.add(S, 2.0, S)

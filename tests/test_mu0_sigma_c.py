@@ -148,6 +148,17 @@ def test_sigma_c_matches_determinant_of_eq_ai(prm):
     assert float(sigma_c(*prm.as_tuple())) == pytest.approx(ref, rel=1e-12)
 
 
+@given(params())
+def test_sigma_c_matches_long_double_evaluation_of_eq_CC(prm):
+    """Eq. (sigmac) with eq. (CC) as printed, in long double at the long-double root."""
+    e, a, g = (LD(x) for x in prm.as_tuple())
+    m = mu0_longdouble(*prm.as_tuple())
+    C11 = 2 * (e + (3 * e + (g - (4 - 3 * a) * e) * m) / m**4)
+    C13, C22, C33 = e * g / 2, e**2 / 12 * (a * e + 3 * g * m), e**3 * m**2 / 6
+    ref = np.sqrt((LD(2 * math.pi) ** 2 * C22 + C11) * C33) / C13
+    assert_ulps(sigma_c(*prm.as_tuple()), ref, n=8)
+
+
 TABLE1_GAMMA = [0.3, 0.5, 1, 2, 3, 4, 5, 6]
 TABLE1 = {
     0.0: [0.8973, 0.6743, 0.4794, 0.3649, 0.3219, 0.2988, 0.2841, 0.2738],
