@@ -84,7 +84,9 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
 
     ``_epilogue`` (internal, for :func:`_sigma_c_unchecked`) receives ``t``
     instead of ``mu0 = 1 + t`` (t carries the digits that ``1 + t`` rounds
-    away); see there for its signature.
+    away); see there for its signature.  ``_k32`` is not an argument: it binds
+    the float32 constants once, at definition (they cost ~2 us per scalar call
+    otherwise).
     """
     f32 = np.float32
     ONE, THREE, FOUR, TF, THIRD, KA, KAP = _k32
@@ -281,7 +283,7 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
 
     With ``t = mu0 - 1``, ``m = mu0``, ``c = gamma / (2 eps)``, eq. (CC) and the
     root relation ``c m = t (2 + t) (t^2 + b m)`` give ``C11 = 2 eps
-    (3 alpha m^3 / 2 + t^2 (6 + 8 t + 3 t^2)) / m^4`` (every term positive; the
+    (3 alpha m^3 + t^2 (6 + 8 t + 3 t^2)) / m^4`` (every term positive; the
     printed form cancels for small ``gamma`` and ``alpha``), and with
     ``C33 / C13^2 = 2 eps m^2 / (3 gamma^2)``::
 
