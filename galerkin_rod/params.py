@@ -74,6 +74,13 @@ def check_array(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
     On failure the message names the first offending element and its index.
     """
     a = np.asarray(value, dtype=float)
+    if a.size:
+        # fast path: two reductions decide (NaN propagates through min and max)
+        mn, mx = a.min(), a.max()
+        if (math.isfinite(mn) and math.isfinite(mx)
+                and (lo is None or (mn > lo if lo_open else mn >= lo))
+                and (hi is None or (mx < hi if hi_open else mx <= hi))):
+            return a
     ok = np.isfinite(a)
     if lo is not None:
         ok &= (a > lo) if lo_open else (a >= lo)
