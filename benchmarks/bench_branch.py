@@ -20,7 +20,7 @@ import numpy as np
 
 from galerkin_rod import CANONICAL, GalerkinRod
 
-NS = (12, 16, 24, 32, 48)
+NS = (12, 16, 20, 24, 32, 48)
 REPEAT = 5
 #: just below the continuum ellipticity limit eta_e = 0.1165927 (first-integral route)
 ETA_CONTINUUM_LIMIT = 0.1165
@@ -49,13 +49,18 @@ def main():
                 continue            # the continuum branch ends at ETA_CONTINUUM_LIMIT
             errs.append(abs(sig - ref_rod.equilibrium(eta).sigma))
             etas.append(eta)
+        errs_a, etas_a = np.array(errs), np.array(etas)
+        upto = {f"max_sigma_error_eta_le_{e:.2f}": float(errs_a[etas_a <= e + 1e-12].max(initial=0.0))
+                for e in (0.05, 0.10, 0.11)}
         rows.append(dict(n_modes=n, seconds=seconds, points=len(br), steps=len(br) - 1,
-                         max_sigma_error_before_ellipticity=max(errs), etas_checked=etas,
+                         max_sigma_error_before_ellipticity=max(errs), etas_checked=etas, **upto,
                          crease_eta=crease.eta, crease_sigma=crease.sigma,
                          crease_bracket=crease.bracket[1] - crease.bracket[0],
                          ellipticity_eta=ell.eta, ellipticity_sigma=ell.sigma,
                          ellipticity_bracket=ell.bracket[1] - ell.bracket[0]))
-        print(f"N={n:3d}: {seconds * 1e3:7.1f} ms, {len(br)} points, max |sigma error| "
+        print(f"N={n:3d}: {seconds * 1e3:7.1f} ms, {len(br)} points, sigma error <= "
+              f"{upto['max_sigma_error_eta_le_0.10']:.1e} (eta <= 0.10), "
+              f"{upto['max_sigma_error_eta_le_0.11']:.1e} (eta <= 0.11); max |sigma error| "
               f"{max(errs):.1e} (eta < {min(ell.eta, ETA_CONTINUUM_LIMIT):.4f}), crease eta {crease.eta:.12f}, "
               f"ellipticity eta {ell.eta:.8f}")
     result = dict(

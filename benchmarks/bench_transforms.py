@@ -65,16 +65,15 @@ def measure(n):
     rods = {t: GalerkinRod(CANONICAL, n, transform=t) for t in ("dense", "fft")}
     a = state(rods["dense"])
     args = rods["dense"]._args(a)
-    d1 = rods["dense"]._partials1(*args, SIGMA, False)
-    d2 = rods["dense"]._partials2(*args, SIGMA, False)
+    d1, d2 = rods["dense"]._partials12(a, SIGMA, False)
+    indices = ((0,), (1,), (2,), (0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
     row = {"n_modes": n, "n_quad": rods["dense"].basis.n_quad}
     for t, rod in rods.items():
         row[f"values_{t}"] = best(lambda: rod._grid(a))
         row[f"gradient_{t}"] = best(lambda: rod._load(d1))
         row[f"hessian_{t}"] = best(lambda: rod._bilinear(d2))
         row[f"pair_{t}"] = best(lambda: rod.gradient_hessian(a, SIGMA))
-    row["density"] = best(lambda: (rods["dense"]._partials1(*args, SIGMA, False),
-                                   rods["dense"]._partials2(*args, SIGMA, False)))
+    row["density"] = best(lambda: rods["dense"].density.partials(*args, SIGMA, indices))
     g, H = rods["dense"].gradient_hessian(a, SIGMA)
     gf, Hf = rods["fft"].gradient_hessian(a, SIGMA)
     row["max_rel_difference"] = float(max(np.abs(g - gf).max() / np.abs(g).max(),

@@ -65,7 +65,7 @@ __all__ = [
 DEFAULT_N_MODES = 24
 #: ``transform="auto"`` uses the FFT route for ``n_modes >= FFT_CROSSOVER_N``
 #: (measured by benchmarks/bench_transforms.py; see docs/galerkin.md).
-FFT_CROSSOVER_N = 32
+FFT_CROSSOVER_N = 48
 TRANSFORMS = ("auto", "dense", "fft")
 
 # slots of w: 0 = mu, 1 = p = mu', 2 = q = theta'
