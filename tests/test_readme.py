@@ -1,0 +1,21 @@
+"""The README's tour runs as written and its quoted numbers are what the library computes."""
+import pathlib
+import re
+
+import pytest
+
+README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_tour_runs(tmp_path, monkeypatch):
+    code = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    assert code, "README has no python block"
+    monkeypatch.chdir(tmp_path)            # the tour saves branch.npz
+    ns = {}
+    exec(compile(code[0], "README.md", "exec"), ns)
+    gr = ns["gr"]
+    assert float(gr.mu0(0.1, 0.2, 5.0)) == pytest.approx(3.5603078211511, abs=1e-12)
+    assert float(gr.sigma_c(0.1, 0.2, 5.0)) == pytest.approx(0.27069889129668, abs=1e-13)
+    assert gr.pitchfork(ns["p"]).beta2 == pytest.approx(-3.41762850455, abs=1e-10)
+    assert gr.pitchfork(ns["p"], printed=True).beta2 == pytest.approx(-2.91884536, abs=1e-8)
+    assert [e.kind for e in ns["br"].events][:1] == ["bifurcation"]
