@@ -48,7 +48,6 @@ import json  # noqa: E402
 import pathlib  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
-import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -56,7 +55,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from galerkin_rod import CANONICAL, ContinuationSettings, GalerkinRod, sigma_c, trace_branch  # noqa: E402
-from galerkin_rod.equilibrium import march_equilibria  # noqa: E402
 from galerkin_rod.finite_differences import (FiniteDifferenceRod,  # noqa: E402
                                              richardson)
 

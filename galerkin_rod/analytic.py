@@ -12,7 +12,7 @@ eq. (CC), and ``tests/test_analytic.py`` checks them against
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np

@@ -60,11 +60,11 @@ import scipy.sparse.linalg
 
 from ._blas import single_threaded_blas
 from .analytic import critical_mode
-from .continuation import NewtonResult, newton_equilibrium
+from .continuation import NewtonResult
 from .energy import EnergyDensity
-from .equilibrium import Equilibrium, EquilibriumError, march_equilibria
+from .equilibrium import march_equilibria
 from .galerkin import RodFields, straight_state
-from .params import Params, check_array, check_scalar
+from .params import Params, check_array, check_scalar, check_vector
 from .pitchfork import Pitchfork
 
 __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order",
@@ -159,11 +159,7 @@ class FiniteDifferenceRod:
 
     # -- nodal values and cell quantities ------------------------------------------
     def _check_a(self, a, name="a"):
-        a = np.asarray(a, dtype=float)
-        if a.shape != (self.size,):
-            raise ValueError(f"{name} has shape {a.shape}; expected ({self.size},) = "
-                             f"2 (n_cells - 1) for n_cells = {self.n_cells}")
-        return check_array(name, a)
+        return check_vector(name, a, self.size, f"2 (n_cells - 1) for n_cells = {self.n_cells}")
 
     def nodal(self, a):
         """``(xi, theta)`` on all ``n_cells + 1`` nodes, including the Dirichlet ends."""

@@ -207,9 +207,6 @@ class FirstIntegralRod:
         dphi = _TWO_PI / n
         period = float(np.sum(dxdphi) * dphi)
         rotation = float(np.sum(q * dxdphi) * dphi)
-        L = w.legendre(mu, p, q, sigma)
-        det = L[0, 0] * L[1, 1] - L[0, 1] ** 2
-        e = self.params.eps
         orb = Orbit(mu_min, mu_max, M, sigma, float(C), phi, mu, p, q, dxdphi, period, rotation)
         orb.extra["v"] = v
         if margins:

@@ -41,7 +41,7 @@ from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
 from .energy import EnergyDensity
-from .params import Params, check_array, check_scalar
+from .params import Params, check_scalar, check_vector
 
 __all__ = [
     "GalerkinRod",
@@ -318,11 +318,7 @@ class GalerkinRod:
 
     # -- fields --------------------------------------------------------------
     def _check_a(self, a, name="a"):
-        a = np.asarray(a, dtype=float)
-        if a.shape != (self.size,):
-            raise ValueError(f"{name} has shape {a.shape}; expected ({self.size},) = 4 n_modes "
-                             f"for n_modes = {self.n_modes}")
-        return check_array(name, a)
+        return check_vector(name, a, self.size, f"4 n_modes for n_modes = {self.n_modes}")
 
     def _grid(self, a, name="a"):
         """``(xi, xi', theta')`` on the quadrature grid."""

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Params", "CANONICAL", "check_scalar", "check_array"]
+__all__ = ["Params", "CANONICAL", "check_scalar", "check_array", "check_vector"]
 
 
 def _range_text(lo, hi, lo_open, hi_open):
@@ -96,6 +96,14 @@ def check_array(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
             + ("" if np.isfinite(bad) else " (it must be finite)")
         )
     return a
+
+
+def check_vector(name, value, size, meaning):
+    """A finite float vector of length ``size`` (``meaning`` explains the size in the error)."""
+    a = np.asarray(value, dtype=float)
+    if a.shape != (size,):
+        raise ValueError(f"{name} has shape {a.shape}; expected ({size},) = {meaning}")
+    return check_array(name, a)
 
 
 @dataclass(frozen=True)

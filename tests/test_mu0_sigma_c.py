@@ -19,7 +19,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.optimize import brentq
 
-from galerkin_rod import Params, mu0, sigma_c
+from galerkin_rod import mu0, sigma_c
 from galerkin_rod.energy import EnergyDensity
 
 from strategies import params

@@ -29,7 +29,7 @@ def main():
     cv = gr.critical_values(p, 4)
     omega_hat = min(v.omega for v in cv if v.family == "secsol")
     claims = [
-        claim("critical mode u_c and kappa, eqs. (Nuc), (K)", f"kappa = -sigma_c C13/(2 pi C33)",
+        claim("critical mode u_c and kappa, eqs. (Nuc), (K)", "kappa = -sigma_c C13/(2 pi C33)",
               f"kappa = {cm.kappa:.10f}; modal null vector = u_c to {mode_err:.0e}",
               f"{abs(rod.kappa() - cm.kappa):.0e}", "agrees", "validation/results/critical_mode.json"),
         claim("eigenspace at sigma_c is one-dimensional (Nuc)", "dim 1",
