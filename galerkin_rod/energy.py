@@ -263,20 +263,20 @@ class EnergyDensity:
             if sigma_part:
                 return self._dpoly("_w1", index)(mu, p, q)
             return self._dpoly("_w0", index)(mu, p, q) + sigma * self._dpoly("_w1", index)(mu, p, q)
+        w0, w1 = self._exact_pair(mu, p, q, index)
+        return w1 if sigma_part else w0 + sigma * w1
+
+    def _exact_pair(self, mu, p, q, index):
+        """Exact surface: ``(w0, w1)`` parts of one partial, ``w = w0 + sigma w1``.
+
+        ``gamma [(1 + sigma)/2 S_+ + (1 - sigma)/2 S_-]`` splits into
+        ``gamma (S_+ + S_-)/2 + sigma gamma (S_+ - S_-)/2``; both square roots
+        are differentiated once.
+        """
         g = self.params.gamma
         sp = self._sqrt_partial("_Qp", mu, p, q, index)
         sm = self._sqrt_partial("_Qm", mu, p, q, index)
-        if sigma_part:
-            return 0.5 * g * (sp - sm)
-        return self._dpoly("_w0", index)(mu, p, q) + 0.5 * g * ((1.0 + sigma) * sp + (1.0 - sigma) * sm)
-
-    def _polyset(self, which, indices):
-        key = ("set", which, indices)
-        ps = self._cache.get(key)
-        if ps is None:
-            ps = _PolySet([self._dpoly(which, ix) for ix in indices])
-            self._cache[key] = ps
-        return ps
+        return self._dpoly("_w0", index)(mu, p, q) + 0.5 * g * (sp + sm), 0.5 * g * (sp - sm)
 
     def partials_affine(self, mu, p, q, indices):
         """``(P0, P1)`` with ``partials(..., sigma, indices) = P0 + sigma * P1``.
@@ -297,8 +297,9 @@ class EnergyDensity:
                 self._cache[key] = both
             V = (both.C @ both.monomials(mu, p, q)).reshape((2 * n,) + shape)
             return V[:n], V[n:]
-        P0 = np.array([self.partial(mu, p, q, 0.0, ix) for ix in indices]).reshape((n,) + shape)
-        P1 = np.array([self.partial(mu, p, q, 0.0, ix, True) for ix in indices]).reshape((n,) + shape)
+        pairs = [self._exact_pair(mu, p, q, ix) for ix in indices]
+        P0 = np.array([w0 for w0, _ in pairs]).reshape((n,) + shape)
+        P1 = np.array([w1 for _, w1 in pairs]).reshape((n,) + shape)
         return P0, P1
 
     def partials(self, mu, p, q, sigma, indices, sigma_part=False):

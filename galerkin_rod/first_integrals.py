@@ -262,8 +262,8 @@ class FirstIntegralRod:
         if not -1.0 < c < 1.0:
             raise FirstIntegralError(f"the orbit does not pass through mu0 = {self.mu0!r}")
         phi0 = math.acos(c)  # mu(phi0) = mu0 with p > 0 (phi0 in (0, pi))
-        x0 = _spectral_eval(x_nodes, orb.dxdphi, dphi, phi0)
-        th0 = _spectral_eval(th_nodes, orb.q * orb.dxdphi, dphi, phi0)
+        x0 = _spectral_eval(orb.dxdphi, dphi, phi0)
+        th0 = _spectral_eval(orb.q * orb.dxdphi, dphi, phi0)
         x = np.mod(x_nodes - x0, orb.period)
         theta = th_nodes - th0
         return x, orb.mu - self.mu0, theta
@@ -428,16 +428,13 @@ class FirstIntegralRod:
         return lo, orb
 
     def guess_from_fields(self, mu, p, q, sigma):
-        """Newton guess ``(mu_min, mu_max, M, sigma)`` from sampled fields of an equilibrium."""
+        """Newton guess ``(mu_min, M, sigma)`` for :meth:`solve` from sampled fields of an equilibrium.
+
+        E.g. the fields of a Galerkin equilibrium: ``M`` is eq. (M) averaged
+        over the samples, ``mu_min`` their minimum.
+        """
         M = float(np.mean(self.w.partial(mu, p, q, sigma, (2,))))
         return (float(np.min(mu)), M, float(sigma))
-
-    def converged(self, eta, guess, factor=2):
-        """Solve at ``n_nodes`` and ``factor * n_nodes``; return both sigmas and their gap."""
-        a = self.solve(eta, guess)
-        fine = FirstIntegralRod(self.params, self.surface, self.n_nodes * factor)
-        b = fine.solve(eta, (a.mu_min, a.M, a.sigma))
-        return a, b, abs(a.sigma - b.sigma)
 
 
 def _antiderivative(f, dphi):
@@ -459,7 +456,7 @@ def _spectral_cumint(f, dphi):
     return mean * phi + np.fft.irfft(G, f.size)
 
 
-def _spectral_eval(cum_nodes, f, dphi, phi0):
+def _spectral_eval(f, dphi, phi0):
     """Value at phi0 of the cumulative integral represented by _spectral_cumint."""
     n = f.size
     mean, G = _antiderivative(f, dphi)

@@ -91,3 +91,13 @@ def test_sigma_c_outside_bounds_is_a_clear_error():
     from galerkin_rod import GalerkinRod
     with pytest.raises(ValueError, match="outside sigma_bounds"):
         GalerkinRod(Params(0.3, 1.0, 0.3), 8).branch()
+
+
+def test_guess_from_galerkin_fields():
+    """A Galerkin equilibrium seeds the first-integral solver, which lands on the same sigma."""
+    from galerkin_rod import GalerkinRod
+    eq = GalerkinRod(CANONICAL, 24).equilibrium(0.06)
+    f = eq.fields(np.linspace(0, 1, 401))
+    rod = FirstIntegralRod(CANONICAL, n_nodes=128)
+    orb = rod.solve(0.06, rod.guess_from_fields(f.mu, f.mu_x, f.theta_x, eq.sigma))
+    assert orb.sigma == pytest.approx(eq.sigma, abs=1e-10)
