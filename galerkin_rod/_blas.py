@@ -14,31 +14,51 @@ no-op.
 from __future__ import annotations
 
 import functools
+import threading
 
 try:  # pragma: no cover - exercised when threadpoolctl is installed
     from threadpoolctl import ThreadpoolController
 except ImportError:  # pragma: no cover
     ThreadpoolController = None
 
-_CONTROLLER = None
+_LIBS = None
+_STATE = threading.local()
 
 
-def _controller():
-    global _CONTROLLER
-    if _CONTROLLER is None and ThreadpoolController is not None:
-        _CONTROLLER = ThreadpoolController()
-    return _CONTROLLER
+def _blas_libs():
+    """The BLAS library controllers of threadpoolctl (found once), or ``[]``."""
+    global _LIBS
+    if _LIBS is None:
+        _LIBS = [] if ThreadpoolController is None else list(
+            ThreadpoolController().select(user_api="blas").lib_controllers)
+    return _LIBS
 
 
 def single_threaded_blas(func):
-    """Decorator: call ``func`` with BLAS limited to one thread (re-entrant)."""
+    """Decorator: call ``func`` with BLAS limited to one thread (re-entrant).
+
+    Only the outermost decorated call in a thread switches the thread count
+    (a direct ``set_num_threads`` on each BLAS library, about a microsecond,
+    instead of a full ``threadpool_limits`` context); nested calls run as
+    they are.  The previous counts are restored on exit.
+    """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        c = _controller()
-        if c is None:
+        if getattr(_STATE, "depth", 0):
             return func(*args, **kwargs)
-        with c.limit(limits=1, user_api="blas"):
+        libs = _blas_libs()
+        saved = [lib.get_num_threads() for lib in libs]
+        for lib, n in zip(libs, saved):
+            if n != 1:
+                lib.set_num_threads(1)
+        _STATE.depth = 1
+        try:
             return func(*args, **kwargs)
+        finally:
+            _STATE.depth = 0
+            for lib, n in zip(libs, saved):
+                if n != 1:
+                    lib.set_num_threads(n)
 
     return wrapper

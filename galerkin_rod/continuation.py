@@ -474,6 +474,167 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
     return NewtonResult(True, status, reason, it, res, z[:n], float(z[n]), eta)
 
 
+#: below this size :func:`newton_equilibria` stores explicit inverses of the bordered
+#: Jacobians (one batched LAPACK call; Python overhead dominates there), above it LU factors.
+_INVERSE_BELOW = 64
+
+
+@single_threaded_blas
+def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_steps=1):
+    """:func:`newton_equilibrium` for several amplitudes at once, vectorised over the targets.
+
+    The residuals of all targets still iterating are evaluated as one batch
+    (``d.gradient_batch``: one grid evaluation), their bordered Jacobians
+    likewise (``d.hessian_batch``, ``d.gradient_sigma_batch``).  Each
+    target's Jacobian is LU-factorised and *reused* (a chord step) while its
+    residual at least halves; a slower or rejected chord step refreshes it,
+    and a rejected step with a fresh Jacobian is halved (up to 5 times).  A
+    target whose initial guess already meets ``tol`` is returned as it is;
+    the others take up to ``polish_steps`` extra steps after reaching
+    ``tol``, kept while they reduce the residual.  Targets are independent:
+    the result for one does not depend on the others.
+
+    Parameters
+    ----------
+    d : discretization with the batch methods above and ``amplitude_vector``
+    A0 : array_like, shape (T, n)
+    sigma0, etas : array_like, shape (T,)
+    tol : float
+        Convergence when ``max |residual| <= tol`` (gradient and amplitude).
+    max_iter : int
+        Maximum steps (chord or Newton) per target.
+    polish_steps : int
+
+    Returns
+    -------
+    list of NewtonResult
+        One per target; unconverged targets carry no state.
+    """
+    import scipy.linalg
+
+    A0 = np.array(A0, dtype=float, ndmin=2)
+    T, n = A0.shape
+    if n != int(d.size):
+        raise ValueError(f"A0 has shape {A0.shape}; expected (T, {int(d.size)}) = (T, d.size)")
+    etas = np.array(np.broadcast_to(np.asarray(etas, dtype=float), (T,)))
+    ell = _amplitude_vector(d)
+    Z = np.empty((T, n + 1))
+    Z[:, :n], Z[:, n] = A0, sigma0
+    if not np.all(np.isfinite(Z)):
+        raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
+
+    def residual(idx, Zi):
+        R = np.empty((len(idx), n + 1))
+        R[:, :n] = d.gradient_batch(Zi[:, :n], Zi[:, n])
+        R[:, n] = Zi[:, :n] @ ell - etas[idx]
+        return R
+
+    def factorise(idx):
+        # Jacobians of every target (the grid evaluation of the last residual is reused:
+        # the batch methods cache it for the same states), factorised where needed
+        Zi = Z
+        J = np.empty((T, n + 1, n + 1))
+        J[:, :n, :n] = d.hessian_batch(Zi[:, :n], Zi[:, n])
+        J[:, :n, n] = d.gradient_sigma_batch(Zi[:, :n])
+        J[:, n, :n], J[:, n, n] = ell, 0.0
+        if not np.all(np.isfinite(J)):
+            raise np.linalg.LinAlgError("non-finite Jacobian")
+        J = J[idx]
+        if n < _INVERSE_BELOW:          # tiny systems: explicit inverses, one batched call
+            return list(np.linalg.inv(J))
+        return [scipy.linalg.lu_factor(Jt, check_finite=False) for Jt in J]
+
+    def solve(f, r):
+        return f @ r if isinstance(f, np.ndarray) else scipy.linalg.lu_solve(f, r, check_finite=False)
+
+    iters = np.zeros(T, dtype=int)
+    reason = [""] * T
+    all_rows = np.arange(T)
+    try:
+        R = residual(all_rows, Z)
+    except _EVAL_ERRORS as exc:
+        return [NewtonResult(False, "domain", _domain_reason(exc, 0), 0, math.inf)] * T
+    res = np.max(np.abs(R), axis=1)
+    lu = [None] * T
+    fresh = np.zeros(T, dtype=bool)
+    half = np.ones(T)
+    polish = np.full(T, -1)          # -1: iterating; >= 0: polish steps taken since tol
+    active = [t for t in range(T) if not res[t] <= tol]
+    while active:
+        for t in list(active):
+            if polish[t] < 0 and res[t] <= tol:
+                polish[t] = 0
+            if polish[t] >= polish_steps or res[t] == 0.0:
+                active.remove(t)
+            elif polish[t] < 0 and (iters[t] >= max_iter or not math.isfinite(res[t])):
+                reason[t] = (f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > "
+                             f"tol {tol:.1e})")
+                active.remove(t)
+        if not active:
+            break
+        need = [t for t in active if lu[t] is None]
+        if need:
+            try:
+                for t, f in zip(need, factorise(need)):
+                    lu[t], fresh[t] = f, True
+            except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
+                for t in need:
+                    if polish[t] < 0:
+                        reason[t] = f"the Jacobian could not be formed or factorised ({exc})"
+                    active.remove(t)
+                continue
+        idx = np.array(active)
+        trial = Z.copy()
+        trial[idx] -= np.array([half[t] * solve(lu[t], R[t]) for t in active])
+        try:
+            Rt = residual(all_rows, trial)[idx]
+        except _EVAL_ERRORS as exc:
+            for t in active:
+                if fresh[t]:
+                    half[t] *= 0.5
+                lu[t] = None if not fresh[t] else lu[t]
+            if np.all(half[idx] < 0.5 ** 5):
+                for t in active:
+                    reason[t] = reason[t] or _domain_reason(exc, int(iters[t]))
+                break
+            continue
+        rt = np.max(np.abs(Rt), axis=1)
+        for j, t in enumerate(active):
+            ok = math.isfinite(rt[j]) and (rt[j] < res[t] or polish[t] >= 0 and rt[j] <= res[t])
+            if ok:
+                Z[t] = trial[t]
+                R[t] = Rt[j]
+                halved = rt[j] < 0.5 * res[t]
+                res[t], half[t], fresh[t] = rt[j], 1.0, False
+                if polish[t] >= 0:
+                    polish[t] = polish[t] + 1 if halved else polish_steps
+                else:
+                    iters[t] += 1
+                if not halved:
+                    lu[t] = None                # slow contraction: refresh the Jacobian
+            elif polish[t] >= 0:
+                polish[t] = polish_steps        # polishing stalled
+            elif fresh[t]:
+                half[t] *= 0.5
+                if half[t] < 0.5 ** 5:
+                    reason[t] = "no decrease of the residual after 5 step halvings"
+                    active.remove(t)
+            else:
+                lu[t] = None                    # rejected chord step: refresh
+    out = []
+    for t in range(T):
+        it = int(iters[t])
+        if res[t] <= tol:
+            out.append(NewtonResult(True, "converged",
+                                    f"converged in {it} iterations (residual {res[t]:.2e})", it,
+                                    float(res[t]), Z[t, :n].copy(), float(Z[t, n]), float(etas[t])))
+        else:
+            status = ("nan" if not math.isfinite(res[t]) else "domain" if "evaluated" in reason[t]
+                      else "singular" if "Jacobian" in reason[t] else "max_iter")
+            out.append(NewtonResult(False, status, reason[t] or "not converged", it, float(res[t])))
+    return out
+
+
 # ============================================================================ points
 @dataclass
 class _Point:

@@ -43,13 +43,14 @@ model as the paper specifies it (eq. (wtot)), which is what Table 1 uses.
 from __future__ import annotations
 
 import itertools
+import math
 from functools import lru_cache
 
 import numpy as np
 
 from .params import Params
 
-__all__ = ["EnergyDensity", "energy_density", "SURFACES", "SLOTS"]
+__all__ = ["EnergyDensity", "GradientJet", "energy_density", "SURFACES", "SLOTS"]
 
 #: The names of the three arguments of w, in the paper's slot order.
 SLOTS = ("mu", "p", "q")
@@ -93,21 +94,24 @@ class _PolySet:
 
     ``rows[r] = sum_t C[r, t] mu^k_t p^i_t q^j_t`` for the union of the
     monomials of all polynomials: one power table, one matrix product.
+    The monomial structure (``exps``) does not depend on the parameters; it
+    is built once per surface model and set of partials
+    (:func:`_union_template`) and shared by every density.
     """
 
     __slots__ = ("exps", "C", "_E", "_krange")
 
-    def __init__(self, polys):
-        exps = sorted({tuple(e) for poly in polys for e in poly.e})
-        col = {e: t for t, e in enumerate(exps)}
-        C = np.zeros((len(polys), len(exps)))
-        for r, poly in enumerate(polys):
-            for c, e in zip(poly.c, poly.e):
-                C[r, col[tuple(e)]] += c
+    def __init__(self, exps, C):
         self.exps, self.C = exps, C
         self._E = np.array(exps, dtype=np.int64).reshape(-1, 3)
         k = self._E[:, 0]
         self._krange = (min(0, int(k.min(initial=0))), max(0, int(k.max(initial=0))))
+
+    def with_coefficients(self, C):
+        """The same monomials with another coefficient matrix (no recomputation)."""
+        out = _PolySet.__new__(_PolySet)
+        out.exps, out.C, out._E, out._krange = self.exps, C, self._E, self._krange
+        return out
 
     def monomials(self, mu, p, q):
         """Matrix of the union monomials, shape ``(n_monomials, size)``.
@@ -115,7 +119,10 @@ class _PolySet:
         Power tables of mu (by repeated multiplication), p and q are built
         once and the monomials gathered from them in three vectorised steps.
         """
-        mu, p, q = (np.asarray(v, dtype=float).ravel() for v in np.broadcast_arrays(mu, p, q))
+        if not (isinstance(mu, np.ndarray) and isinstance(p, np.ndarray) and isinstance(q, np.ndarray)
+                and mu.shape == p.shape == q.shape and mu.dtype == p.dtype == q.dtype == float):
+            mu, p, q = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(mu, p, q))
+        mu, p, q = mu.ravel(), p.ravel(), q.ravel()
         E = self._E
         kmin, kmax = self._krange
         table = np.empty((kmax - kmin + 1, mu.size))
@@ -148,6 +155,36 @@ def _bulk_terms(params):
         [e, e, -A * e, -A * e, e**3 / 12.0, a * e**3 / 24.0],
         [(-2, 0, 0), (2, 0, 0), (-1, 0, 0), (1, 0, 0), (2, 0, 2), (0, 2, 0)],
     )
+
+
+@lru_cache(maxsize=None)
+def _union_template(exps0, exps1, indices):
+    """Parameter-independent structure of the partials ``indices`` of ``w0`` and ``w_sigma``.
+
+    ``exps0``, ``exps1``: the exponent triples of every term of ``w0`` and
+    ``w_sigma`` (zero coefficients included, so the structure is the same for
+    all parameters).  Returns ``(polyset, rows, cols, base, factor)``: the
+    coefficient matrix of a density with full coefficient vector ``c`` is
+    ``C[rows, cols] += factor * c[base]``.
+    """
+    union, rows, cols, base, fac = {}, [], [], [], []
+    for w, exps in enumerate((exps0, exps1)):
+        offset = 0 if w == 0 else len(exps0)
+        for r, ix in enumerate(indices):
+            for b, e in enumerate(exps):
+                f, e = 1.0, list(e)
+                for slot in ix:
+                    f *= e[slot]
+                    e[slot] -= 1
+                if f == 0.0:
+                    continue
+                rows.append(w * len(indices) + r)
+                cols.append(union.setdefault(tuple(e), len(union)))
+                base.append(offset + b)
+                fac.append(f)
+    struct = _PolySet(list(union), None)
+    return (struct, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64),
+            np.array(base, dtype=np.int64), np.array(fac))
 
 
 @lru_cache(maxsize=None)
@@ -204,15 +241,19 @@ class EnergyDensity:
         bc, be = _bulk_terms(params)
         if surface == "truncated":
             # gamma (mu^-1 + eps^2 mu p^2 / 8)   and   gamma (eps mu q/2 - eps^3 mu^3 q p^2/16)
-            self._w0 = _Poly(bc + [g, g * e**2 / 8.0], be + [(-1, 0, 0), (1, 2, 0)])
-            self._w1 = _Poly([g * e / 2.0, -g * e**3 / 16.0], [(1, 0, 1), (3, 2, 1)])
+            c0, e0 = bc + [g, g * e**2 / 8.0], be + [(-1, 0, 0), (1, 2, 0)]
+            c1, e1 = [g * e / 2.0, -g * e**3 / 16.0], [(1, 0, 1), (3, 2, 1)]
+            self._w0, self._w1 = _Poly(c0, e0), _Poly(c1, e1)
+            # all terms, zeros included: the parameter-independent structure
+            self._terms = (tuple(e0), tuple(e1), np.array(c0 + c1, dtype=float))
         else:
             self._w0 = _Poly(bc, be)
             # squared fibre lengths Q_+ (apical, x2 = -h/2) and Q_- (basal)
             qc = [1.0, e**2 / 4.0, e**2 / 4.0]
-            qe = [(-2, 0, 0), (2, 0, 2), (0, 2, 0)]
-            self._Qp = _Poly(qc + [e], qe + [(0, 0, 1)])
-            self._Qm = _Poly(qc + [-e], qe + [(0, 0, 1)])
+            qe = [(-2, 0, 0), (2, 0, 2), (0, 2, 0), (0, 0, 1)]
+            self._Qp = _Poly(qc + [e], qe)
+            self._Qm = _Poly(qc + [-e], qe)
+            self._terms = (tuple(be), tuple(qe), np.array(bc + qc + [e] + qc + [-e] + [0.25 * g]))
         self._cache = {}
 
     def __repr__(self):
@@ -240,6 +281,15 @@ class EnergyDensity:
                 term = term * self._dpoly(which, tuple(sorted(index[b] for b in block)))(mu, p, q)
             out = out + term
         return out
+
+    def _jet_plan(self, mu0):
+        """The :class:`_JetPlan` of this density at the uniform state ``(mu0, 0, 0)`` (cached)."""
+        key = ("jet", float(mu0))
+        plan = self._cache.get(key)
+        if plan is None:
+            nodes, out0, out1 = _jet_template(self.surface, *self._terms[:2])
+            plan = self._cache[key] = _JetPlan(nodes, out0, out1, self._terms[2], float(mu0))
+        return plan
 
     # -- public API ---------------------------------------------------------
     def partial(self, mu, p, q, sigma, index=(), sigma_part=False):
@@ -293,8 +343,11 @@ class EnergyDensity:
             key = ("union", indices)
             both = self._cache.get(key)
             if both is None:
-                both = _PolySet([self._dpoly(w_, ix) for w_ in ("_w0", "_w1") for ix in indices])
-                self._cache[key] = both
+                e0, e1, coeffs = self._terms
+                struct, rows, cols, base, fac = _union_template(e0, e1, indices)
+                C = np.zeros((2 * n, len(struct.exps)))
+                np.add.at(C, (rows, cols), fac * coeffs[base])
+                both = self._cache[key] = struct.with_coefficients(C)
             V = (both.C @ both.monomials(mu, p, q)).reshape((2 * n,) + shape)
             return V[:n], V[n:]
         pairs = [self._exact_pair(mu, p, q, ix) for ix in indices]
@@ -383,3 +436,282 @@ class EnergyDensity:
 def energy_density(params, surface="truncated"):
     """Convenience constructor for :class:`EnergyDensity`."""
     return EnergyDensity(params, surface)
+
+
+class _JetGraph:
+    """Builder of the expression graph of :class:`GradientJet` (memoised nodes).
+
+    Symbolic in the parameters: a coefficient is ``factor * coeffs[index]``
+    with ``coeffs`` the full term vector of a density (``EnergyDensity._terms``),
+    so one graph serves every parameter set.
+    """
+
+    def __init__(self):
+        self.nodes, self._memo = [], {}
+        self.base = [self._add(("base", s)) for s in range(3)]
+        self.one = self._add(("const",))
+
+    def _add(self, node):
+        if node not in self._memo:
+            self._memo[node] = len(self.nodes)
+            self.nodes.append(node)
+        return self._memo[node]
+
+    def mul(self, i, j):
+        return self._add(("mul", min(i, j), max(i, j)))
+
+    def recip(self, i):
+        return self._add(("recip", i))
+
+    def sqrt(self, i):
+        return self._add(("sqrt", i))
+
+    def div(self, i, j):
+        return self._add(("div", i, j))
+
+    def lin(self, terms):
+        return self._add(("lin", tuple(terms)))
+
+    def power(self, slot, k):
+        if k == 0:
+            return self.one
+        if k == 1:
+            return self.base[slot]
+        if k == -1:
+            return self.recip(self.base[0])
+        step = self.base[slot] if k > 0 else self.power(0, -1)
+        return self.mul(self.power(slot, k - 1 if k > 0 else k + 1), step)
+
+    def monomial(self, k, i, j):
+        node = self.power(0, int(k))
+        for slot, e in ((1, int(i)), (2, int(j))):
+            if e:
+                node = self.power(slot, e) if node == self.one else self.mul(node, self.power(slot, e))
+        return node
+
+    def poly(self, exps, offset, index):
+        """``d_index sum_b coeffs[offset + b] m_b`` as ``(factor, node, coefficient index)`` terms."""
+        out = []
+        for b, e in enumerate(exps):
+            f, e = 1.0, list(e)
+            for slot in index:
+                f *= e[slot]
+                e[slot] -= 1
+            if f != 0.0:
+                out.append((f, self.monomial(*e), offset + b))
+        return out
+
+
+@lru_cache(maxsize=None)
+def _jet_template(surface, exps_a, exps_b):
+    """Symbolic graph ``(nodes, out0, out1)`` of the first partials (see :class:`GradientJet`).
+
+    ``truncated``: ``exps_a``, ``exps_b`` are the terms of ``w0`` and
+    ``w_sigma``.  ``exact``: the bulk terms and the terms of ``Q_+-``
+    (coefficients ``Q_+``, then ``Q_-``, then ``gamma / 4``).
+    """
+    g = _JetGraph()
+    first = ((0,), (1,), (2,))
+    out0 = [g.poly(exps_a, 0, ix) for ix in first]
+    if surface == "truncated":
+        out1 = [g.poly(exps_b, len(exps_a), ix) for ix in first]
+        return tuple(g.nodes), out0, out1
+    # d_i sqrt(Q) = d_i Q / (2 sqrt Q); w = w0 + gamma (S_+ + S_-)/2 + sigma gamma (S_+ - S_-)/2
+    off = {"+": len(exps_a), "-": len(exps_a) + len(exps_b)}
+    quarter_gamma = len(exps_a) + 2 * len(exps_b)
+    root = {s: g.sqrt(g.lin(g.poly(exps_b, off[s], ()))) for s in "+-"}
+    out1 = []
+    for r, ix in enumerate(first):
+        dp, dm = (g.div(g.lin(g.poly(exps_b, off[s], ix)), root[s]) for s in "+-")
+        out0[r] = out0[r] + [(1.0, dp, quarter_gamma), (1.0, dm, quarter_gamma)]
+        out1.append([(1.0, dp, quarter_gamma), (-1.0, dm, quarter_gamma)])
+    return tuple(g.nodes), out0, out1
+
+
+# ============================================================================ Taylor jets
+class GradientJet:
+    """Taylor coefficients of the first partials of ``w`` along a curve of states.
+
+    For a curve ``z(eta) = (mu(eta), p(eta), q(eta))`` through a *uniform*
+    state ``z_0 = (mu0, 0, 0)`` (the straight state of section 2.6), given
+    point-wise by its Taylor coefficients ``z_k`` (each of shape ``(3, M)``),
+    the jet returns the coefficients of ``eta^k`` of the first partials
+    ``(d_mu w, d_p w, d_q w)`` of ``w0`` and of ``w_sigma`` (``w = w0 + sigma
+    w_sigma``), order by order.  This is the Taylor-mode differentiation of
+    the same polynomials (and, for the exact surface, square roots) that
+    :meth:`EnergyDensity.partials_affine` evaluates: one source of truth.
+
+    How: the partials are compiled into a small expression graph of
+    products, reciprocals, square roots, quotients and linear combinations
+    of ``mu``, ``p``, ``q``.  At order ``k`` every node's coefficient is
+    ``scale * conv_k + (linear terms in the order-k coefficients of its
+    arguments)`` where ``conv_k`` is a Cauchy sum over orders 1..k-1 only;
+    because the base state is uniform the linear terms have constant
+    coefficients, so every node follows from the convolutions by one constant
+    matrix, and the dependence on ``z_k`` is a second constant matrix: one
+    batched convolution and two small matrix products per order.
+
+    Use :meth:`rest` for the order-k coefficients with ``z_k = 0`` (the
+    known right-hand side of an order-k problem) and :meth:`commit` to store
+    order k once ``z_k`` is known.
+
+    Parameters
+    ----------
+    density : EnergyDensity
+    mu0 : float
+        Uniform base stretch (``p = q = 0`` there), > 0.
+    n_points : int
+        Number of points ``M`` of each coefficient array.
+    order : int
+        Highest order that will be committed.
+    """
+
+    def __init__(self, density, mu0, n_points, order):
+        self.order = int(order)
+        self.n_points = int(n_points)
+        if not mu0 > 0.0:
+            raise ValueError(f"mu0 = {mu0!r} is outside the allowed range (0, inf)")
+        self._plan = plan = density._jet_plan(mu0)
+        # rows: graph nodes, then P0 (3 slots), then P1 (3 slots)
+        self._Y = np.zeros((self.order + 1, plan.n_rows, self.n_points))
+        self._Y[0] = plan.y0[:, None]
+        # operand copies of the convolutions, so that conv_k is an einsum over plain slices
+        self._YL = np.zeros((self.order + 1, plan.L.size, self.n_points))
+        self._YR = np.zeros((self.order + 1, plan.L.size, self.n_points))
+        self.committed = 0
+        self._pending = None
+
+    @property
+    def P0(self):
+        """Coefficients of ``(d_mu w0, d_p w0, d_q w0)``, shape ``(order + 1, 3, M)``."""
+        n = self._plan.n_nodes
+        return self._Y[:, n:n + 3]
+
+    @property
+    def P1(self):
+        """Coefficients of the first partials of ``w_sigma``, shape ``(order + 1, 3, M)``."""
+        n = self._plan.n_nodes
+        return self._Y[:, n + 3:]
+
+    def _conv(self, k):
+        plan = self._plan
+        if k < 2 or plan.L.size == 0:
+            return np.zeros((plan.L.size, self.n_points))
+        return np.einsum("jcm,jcm->cm", self._YL[1:k], self._YR[k - 1:0:-1])
+
+    def output_maps(self):
+        """``(T0, T1)``: ``P0_k = T0 @ conv_k + ...`` and ``P1_k = T1 @ conv_k + ...``.
+
+        The parts of :meth:`rest` linear in the convolutions, for callers that
+        fold them into their own matrices (:func:`galerkin_rod.series.branch_series`).
+        """
+        plan, n = self._plan, self._plan.n_nodes
+        return plan.Tconv[n:n + 3], plan.Tconv[n + 3:]
+
+    def convolution(self, k):
+        """The Cauchy sums ``conv_k`` (shape ``(n_conv, M)``) of order ``k``; see :meth:`store`."""
+        if k != self.committed + 1 or k > self.order:
+            raise ValueError(f"k = {k} is outside the allowed range: the next order is "
+                             f"{self.committed + 1} (at most order = {self.order})")
+        return self._conv(k)
+
+    def store(self, k, conv, zk):
+        """Commit order ``k`` from its :meth:`convolution` and ``z_k``; returns ``(P0_k, P1_k)``."""
+        self._pending = (k, self._plan.Tconv @ conv)
+        return self.commit(k, zk)
+
+    def rest(self, k):
+        """``(P0_k, P1_k)`` at order ``k`` with ``z_k = 0`` (orders < k committed).
+
+        Each has shape ``(3, M)`` (slots mu, p, q).
+        """
+        if k != self.committed + 1 or k > self.order:
+            raise ValueError(f"k = {k} is outside the allowed range: the next order is "
+                             f"{self.committed + 1} (at most order = {self.order})")
+        plan = self._plan
+        y = plan.Tconv @ self._conv(k)
+        self._pending = (k, y)
+        n = plan.n_nodes
+        return y[n:n + 3], y[n + 3:]
+
+    def commit(self, k, zk):
+        """Store order ``k`` for the curve coefficient ``zk`` (shape ``(3, M)``).
+
+        Returns the final ``(P0_k, P1_k)``.  :meth:`rest` must have been
+        called for this ``k`` first.
+        """
+        if self._pending is None or self._pending[0] != k:
+            raise ValueError(f"k = {k}: call rest({k}) before commit({k})")
+        plan = self._plan
+        y = self._Y[k]
+        np.matmul(plan.G, np.asarray(zk, dtype=float), out=y)
+        y += self._pending[1]
+        self._YL[k] = y[plan.L]
+        self._YR[k] = y[plan.R]
+        self.committed = k
+        self._pending = None
+        n = plan.n_nodes
+        return y[n:n + 3], y[n + 3:]
+
+
+class _JetPlan:
+    """Constant matrices of :class:`GradientJet` for one density and base state.
+
+    ``Tconv`` maps the Cauchy convolutions of order k to every row (graph
+    nodes, then the six outputs) at ``z_k = 0``; ``G`` adds the dependence
+    on ``z_k``; ``L``, ``R`` are the operand rows of the convolutions.
+    """
+
+    def __init__(self, nodes, out0, out1, coeffs, mu0):
+        n = len(nodes)
+        v0 = np.zeros(n)
+        A = np.zeros((n, n))
+        E = np.zeros((n, 3))
+        pairs, scales, rows = [], [], []
+        for t, node in enumerate(nodes):     # topological order: arguments come first
+            kind = node[0]
+            if kind == "base":
+                v0[t] = mu0 if node[1] == 0 else 0.0
+                E[t, node[1]] = 1.0
+            elif kind == "const":            # no order >= 1 terms
+                v0[t] = 1.0
+            elif kind == "lin":
+                for f, i, b in node[1]:
+                    A[t, i] += f * coeffs[b]
+                v0[t] = A[t] @ v0
+            elif kind == "mul":              # (LR)_k = conv + L_0 R_k + R_0 L_k
+                i, j = node[1], node[2]
+                v0[t] = v0[i] * v0[j]
+                A[t, i] += v0[j]
+                A[t, j] += v0[i]
+                pairs.append((i, j)); scales.append(1.0); rows.append(t)
+            elif kind == "recip":            # r x = 1
+                i = node[1]
+                v0[t] = 1.0 / v0[i]
+                A[t, i] += -v0[t] / v0[i]
+                pairs.append((t, i)); scales.append(-1.0 / v0[i]); rows.append(t)
+            elif kind == "sqrt":             # s^2 = x
+                i = node[1]
+                v0[t] = math.sqrt(v0[i])
+                A[t, i] += 0.5 / v0[t]
+                pairs.append((t, t)); scales.append(-0.5 / v0[t]); rows.append(t)
+            elif kind == "div":              # d y = x
+                i, j = node[1], node[2]
+                v0[t] = v0[i] / v0[j]
+                A[t, i] += 1.0 / v0[j]
+                A[t, j] += -v0[t] / v0[j]
+                pairs.append((t, j)); scales.append(-1.0 / v0[j]); rows.append(t)
+        T = np.linalg.inv(np.eye(n) - A)          # A is strictly lower triangular
+        S = np.zeros((n, len(rows)))
+        S[rows, np.arange(len(rows))] = scales
+        C = np.zeros((6, n))
+        for r, terms in enumerate(list(out0) + list(out1)):
+            for f, i, b in terms:
+                C[r, i] += f * coeffs[b]
+        rows_of = np.vstack([np.eye(n), C])       # nodes, P0, P1
+        self.Tconv = rows_of @ T @ S
+        self.G = rows_of @ T @ E
+        self.n_nodes, self.n_rows = n, n + 6
+        self.y0 = rows_of @ v0
+        p = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        self.L, self.R = p[:, 0], p[:, 1]

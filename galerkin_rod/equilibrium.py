@@ -19,7 +19,7 @@ import numpy as np
 from .continuation import newton_equilibrium
 from .params import check_array, check_scalar
 
-__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria"]
+__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria", "check_etas"]
 
 
 class EquilibriumError(RuntimeError):
@@ -120,7 +120,17 @@ def solve_equilibrium(d, eta, *, step=0.03, tol=1e-10, max_iter=25):
     return march_equilibria(d, [eta], step=step, tol=tol, max_iter=max_iter)[0]
 
 
-def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None):
+def check_etas(etas):
+    """``etas`` as a 1-D float array; ValueError unless non-zero, of one sign, increasing in |eta|."""
+    etas = check_array("etas", np.atleast_1d(etas))
+    if etas.ndim != 1 or np.any(etas == 0.0) or not (np.all(etas > 0) or np.all(etas < 0)) \
+            or np.any(np.diff(np.abs(etas)) <= 0):
+        raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
+                         "in |eta|")
+    return etas
+
+
+def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None, history=()):
     """Equilibria at the amplitudes ``etas`` (same sign, increasing |eta|) from one march.
 
     Marches from the pitchfork predictor ``a = eta u_c``,
@@ -140,6 +150,10 @@ def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None)
     tol, max_iter : Newton tolerance and iteration limit.
     newton : callable(d, a0, sigma0, eta, tol, max_iter) -> NewtonResult, optional
         Default :func:`galerkin_rod.continuation.newton_equilibrium` (dense).
+    history : sequence of (eta, a, sigma), optional
+        Up to two converged equilibria (increasing ``|eta|``, same sign, below
+        the first requested one) to start the march from instead of the
+        pitchfork (their secant is the first predictor).
 
     Returns
     -------
@@ -153,31 +167,35 @@ def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None)
     EquilibriumError
         If Newton fails at some step (no unconverged state is returned).
     """
-    etas = check_array("etas", np.atleast_1d(etas))
-    if etas.ndim != 1 or np.any(etas == 0.0) or not (np.all(etas > 0) or np.all(etas < 0)) \
-            or np.any(np.diff(np.abs(etas)) <= 0):
-        raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
-                         "in |eta|")
+    etas = check_etas(etas)
     step = check_scalar("step", step, lo=0.0, lo_open=True)
     if newton is None:
         newton = lambda d_, a0, s0, e, tol, max_iter: newton_equilibrium(
             d_, a0, s0, e, tol=tol, max_iter=max_iter, polish=True)
-    c = np.asarray(d.critical_vector(), dtype=float)
-    ell = d.amplitude_vector
-    ell = np.asarray(ell() if callable(ell) else ell, dtype=float)
-    c = c / float(ell @ c)
-    sc, beta2 = float(d.sigma_c()), float(d.pitchfork().beta2)
-    path, prev = [], 0.0
+    hist = [(float(h[0]), np.asarray(h[1], dtype=float), float(h[2])) for h in history][-2:]
+    if hist and not (abs(hist[-1][0]) < abs(etas[0]) and hist[-1][0] * etas[0] > 0):
+        raise ValueError(f"history ends at eta = {hist[-1][0]!r}; it must lie below the first "
+                         f"requested eta = {etas[0]!r} on the same side")
+    if len(hist) < 2:
+        c = np.asarray(d.critical_vector(), dtype=float)
+        ell = d.amplitude_vector
+        ell = np.asarray(ell() if callable(ell) else ell, dtype=float)
+        c = c / float(ell @ c)
+        sc, beta2 = float(d.sigma_c()), float(d.pitchfork().beta2)
+    path, prev = [], hist[-1][0] if hist else 0.0
     for e in etas:
         n = max(1, int(math.ceil(abs(e - prev) / step - 1e-9)))
         path.extend((prev + (e - prev) * k / n, k == n) for k in range(1, n + 1))
         prev = e
-    hist, out = [], []
+    out = []
     for e, wanted in path:
         if len(hist) >= 2:
             (e1, a1, s1), (e2, a2, s2) = hist[-2], hist[-1]
             w = (e - e2) / (e2 - e1)
             a0, s0 = a2 + w * (a2 - a1), s2 + w * (s2 - s1)
+        elif hist:                         # one history point: step along the pitchfork shape
+            e2, a2, s2 = hist[-1]
+            a0, s0 = a2 + (e - e2) * c, s2 + 0.5 * beta2 * (e * e - e2 * e2)
         else:
             a0, s0 = e * c, sc + 0.5 * beta2 * e * e
         res = newton(d, a0, s0, e, tol, max_iter)

@@ -31,7 +31,7 @@ sigma H1`` whose singular points are the critical imbalances of section 3:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -125,6 +125,29 @@ class _DenseOperators:
         H[n:, n:] = D.T @ (d22 * D)
         return H
 
+    # -- batches of states: a trailing axis of length T on every grid array ----------
+    def fields_batch(self, A):
+        """``(xi, xi', theta')`` of the states ``A`` (shape ``(T, 2 dim)``), shape ``(3, M, T)``."""
+        return (self.B @ A.T).reshape(3, self.M, -1)
+
+    def load_batch(self, r):
+        """:meth:`load` of every column of ``r`` (shape ``(3, M, T)``); returns ``(T, 2 dim)``."""
+        return (self.B.T @ (r * self.w[:, None]).reshape(3 * self.M, -1)).T
+
+    def bilinear_batch(self, d):
+        """:meth:`bilinear` of every column of ``d`` (shape ``(6, M, T)``); ``(T, 2 dim, 2 dim)``."""
+        d = np.moveaxis(d * self.w[:, None], 2, 0)[..., None]      # (T, 6, M, 1)
+        V, D, n = self.V, self.D, self.n
+        d00, d01, d11, d02, d12, d22 = (d[:, i] for i in range(6))
+        left = np.concatenate([np.concatenate([d00 * V + d01 * D, d02 * D], axis=2),
+                               np.concatenate([d01 * V + d11 * D, d12 * D], axis=2)], axis=1)
+        top = self._Y.T @ left                                     # (T, n, 2n)
+        H = np.empty((d.shape[0], 2 * n, 2 * n))
+        H[:, :n, :] = top
+        H[:, n:, :n] = np.swapaxes(top[:, :, n:], 1, 2)
+        H[:, n:, n:] = D.T @ (d22 * D)
+        return H
+
 
 def _check_sigma(sigma):
     return check_scalar("sigma", sigma)
@@ -193,7 +216,27 @@ def straight_pencil(density, mu0, basis):
 
 def _block_gram(basis):
     G = basis.gram()
-    return scipy.linalg.block_diag(G, G)
+    n = G.shape[0]
+    out = np.zeros((2 * n, 2 * n))
+    out[:n, :n] = out[n:, n:] = G
+    return out
+
+
+@lru_cache(maxsize=64)
+def _fourier_tables(n_modes, n_quad):
+    """Parameter-independent tables of a Fourier rod: operators, Gram matrix, signs.
+
+    Shared (read-only) by every rod with the same ``(n_modes, n_quad)``; the
+    basis object itself (which owns FFT plans, not thread-safe) is not shared.
+    """
+    basis = FourierDirichletBasis(n_modes, n_quad)
+    ops = _DenseOperators(basis)
+    gram, signs = _block_gram(basis), _symmetry_signs(basis)
+    # Hessian of a uniform state: sum_r d_r pair_grams[r] for constant partials d (_PAIRS order)
+    pair_grams = np.array([ops.bilinear(np.eye(6)[r][:, None] * np.ones(ops.M)) for r in range(6)])
+    for arr in (ops.w, ops.V, ops.D, ops.B, ops._Y, gram, signs, pair_grams):
+        arr.flags.writeable = False
+    return ops, gram, signs, pair_grams
 
 
 def _symmetry_signs(basis):
@@ -238,6 +281,41 @@ def pencil_spectrum(H0, H1, basis, n):
     return PencilSpectrum(sig[order], fam, parity[order], V[:, order].T, basis)
 
 
+def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
+    """Null pair ``(sigma, v, residual)`` of ``H0 + sigma H1`` near ``candidate``, or None.
+
+    Newton on ``(H0 + sigma H1) v = 0``, ``v[0] = 1``; accepted only if the
+    relative null residual is below 1e-12 and ``H0 + sigma (1 - shrink) H1``
+    has a Cholesky factorisation (no smaller positive critical value).
+    """
+    if candidate is None:
+        return None
+    sigma, v = candidate
+    n = H0.shape[0]
+    J = np.zeros((n + 1, n + 1))
+    J[n, 0] = 1.0
+    scale = np.linalg.norm(H0)
+    for _ in range(max_steps + 1):
+        H = H0 + sigma * H1
+        r = H @ v
+        res = float(np.linalg.norm(r) / (scale * np.linalg.norm(v)))
+        if res <= 1e-12 or not np.isfinite(res):
+            break
+        J[:n, :n], J[:n, n] = H, H1 @ v
+        try:
+            step = np.linalg.solve(J, np.append(r, 0.0))
+        except np.linalg.LinAlgError:
+            return None
+        v, sigma = v - step[:n], sigma - step[n]
+    if not (res <= 1e-12 and sigma > 0.0):
+        return None
+    try:
+        np.linalg.cholesky(H0 + sigma * (1.0 - shrink) * H1)
+    except np.linalg.LinAlgError:
+        return None
+    return float(sigma), v, res
+
+
 def straight_state(density):
     """``mu0``: root of ``d_1 w(mu, 0, 0) = 0`` (eq. (mu00)) for this density.
 
@@ -248,8 +326,9 @@ def straight_state(density):
     """
     m = float(_mu0(*density.params.as_tuple()))
     for _ in range(3):
-        step = density.partial(m, 0.0, 0.0, 0.0, (0,)) / density.partial(m, 0.0, 0.0, 0.0, (0, 0))
-        m -= float(step)
+        (d1, d2), _ = density.partials_affine(m, 0.0, 0.0, ((0,), (0, 0)))
+        step = float(d1 / d2)
+        m -= step
         if abs(step) <= 4 * np.finfo(float).eps * m:
             break
     return m
@@ -301,16 +380,17 @@ class GalerkinRod:
         self.surface = surface
         self.mu0 = straight_state(self.density)
         self.basis = FourierDirichletBasis(DEFAULT_N_MODES if n_modes is None else n_modes, n_quad)
+        self._ops, self._gram, self._signs, self._pair_grams = _fourier_tables(self.basis.n_modes,
+                                                                               self.basis.n_quad)
         self.n_modes = self.basis.n_modes
         self.size = 2 * self.basis.dim
         if transform == "auto":
             transform = "fft" if self.n_modes >= FFT_CROSSOVER_N else "dense"
         self.transform = transform
-        self._ops = _DenseOperators(self.basis)
-        self._gram = _block_gram(self.basis)
-        self._signs = _symmetry_signs(self.basis)
         self._last_partials = None
         self._last_fields = None
+        self._last_batch = None
+        self._series = {}
 
     def __repr__(self):
         return (f"GalerkinRod({self.params!r}, n_modes={self.n_modes}, surface={self.surface!r}, "
@@ -350,6 +430,17 @@ class GalerkinRod:
         n = self.basis.dim
         ax, at = a[:n], a[n:]
         return RodFields(np.asarray(x, dtype=float), self.mu0 + V @ ax, D @ ax, V @ at, D @ at)
+
+    def field_matrix(self):
+        """``(B, w)``: grid fields ``(xi, xi', theta') = (B a).reshape(3, M)`` and weights.
+
+        The discrete energy is ``sum_m w_m w(mu0 + xi_m, xi'_m, theta'_m)``; the
+        gradient is ``B^T (w * dw)`` with ``dw`` the first partials on the grid
+        (slot-major).  Read-only views (used by :mod:`galerkin_rod.series`).
+        """
+        B, w = self._ops.B.view(), self._ops.w.view()
+        B.flags.writeable = w.flags.writeable = False
+        return B, w
 
     # -- energy and derivatives -------------------------------------------------
     def energy(self, a, sigma):
@@ -419,6 +510,38 @@ class GalerkinRod:
         """``d/dsigma`` of the gradient (E is affine in sigma)."""
         return self.gradient(a, 0.0, sigma_part=True)
 
+    # -- batches of states (used by the batched Newton of the series predictor) -------
+    def _batch_partials(self, A):
+        """``(P0, P1)``, shape ``(9, M, T)`` each, for the states ``A`` (cached for the last batch)."""
+        A = np.asarray(A, dtype=float)
+        if A.ndim != 2 or A.shape[1] != self.size:
+            raise ValueError(f"A has shape {A.shape}; expected (T, {self.size}) = (T, size)")
+        key = A.tobytes()
+        if self._last_batch is None or self._last_batch[0] != key:
+            z = self._ops.fields_batch(A)
+            mu = self.mu0 + z[0]
+            if not np.all(np.isfinite(z)):
+                raise ValueError("A gives non-finite fields on the grid")
+            if mu.min() <= 0.0:
+                raise ValueError(f"A gives mu = mu0 + xi = {mu.min()!r} <= 0 on the grid: outside "
+                                 "the admissible set mu > 0 where w is defined")
+            self._last_batch = (key, self.density.partials_affine(mu, z[1], z[2], _FIRST + _PAIRS))
+        return self._last_batch[1]
+
+    def gradient_batch(self, A, sigmas):
+        """:meth:`gradient` of each row of ``A`` (``(T, size)``) at ``sigmas`` (``(T,)``): ``(T, size)``."""
+        P0, P1 = self._batch_partials(A)
+        return self._ops.load_batch(P0[:3] + np.asarray(sigmas, dtype=float) * P1[:3])
+
+    def gradient_sigma_batch(self, A):
+        """:meth:`gradient_sigma` of each row of ``A``: ``(T, size)``."""
+        return self._ops.load_batch(self._batch_partials(A)[1][:3])
+
+    def hessian_batch(self, A, sigmas):
+        """:meth:`hessian` of each row of ``A`` at ``sigmas``: ``(T, size, size)``."""
+        P0, P1 = self._batch_partials(A)
+        return self._ops.bilinear_batch(P0[3:] + np.asarray(sigmas, dtype=float) * P1[3:])
+
     def hessian_sigma(self, a):
         """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""
         return self.hessian(a, 0.0, sigma_part=True)
@@ -466,17 +589,53 @@ class GalerkinRod:
     # -- straight state ------------------------------------------------------------
     def straight_pencil(self):
         """``(H0, H1)`` with ``hessian(0, sigma) = H0 + sigma H1``."""
-        return straight_pencil(self.density, self.mu0, self.basis)
+        H0, H1 = self._straight_hessians
+        return H0.copy(), H1.copy()
 
     @cached_property
     @single_threaded_blas
     def _critical(self):
-        H0, H1 = self.straight_pencil()
+        """``(sigma_c, u_c, null residual)`` of the straight-state pencil.
+
+        Fast route: the closed forms (eqs. (sigmac), (K)) give a candidate
+        null pair ``(sigma, u_c = (sin 2 pi x, kappa (1 - cos 2 pi x)))`` that
+        is corrected by Newton on ``(H0 + sigma H1) v = 0`` in this basis and
+        then *certified* from the modal pencil alone: the null residual must
+        be at rounding level and ``H0 + sigma (1 - 1e-7) H1`` must be positive
+        definite (Cholesky), which proves that no critical value of the
+        discrete pencil lies in ``(0, sigma (1 - 1e-7)]`` (the inertia of the
+        definite pencil is monotone in sigma).  If any check fails -- or for
+        parameters without a closed-form candidate -- the generalized
+        eigenproblem of :func:`pencil_spectrum` decides.
+        """
+        H0, H1 = self._straight_hessians
+        pair = _certified_null_pair(H0, H1, self._closed_form_candidate())
+        if pair is not None:
+            return pair
         sp = pencil_spectrum(H0, H1, self.basis, 1)
         sc, v = float(sp.sigma[0]), sp.modes[0]
         v = v / v[0]          # paper normalisation: xi_c = sin(2 pi x)
         res = np.linalg.norm((H0 + sc * H1) @ v) / np.linalg.norm(H0)
         return sc, v, res
+
+    @cached_property
+    def _straight_hessians(self):
+        """``(H0, H1)``: at the straight state the partials of w are constants, so the
+        Hessian is ``sum_ij d_ij G_ij`` with the basis tables ``G_ij = B_i^T W B_j``."""
+        P0, P1 = self.density.partials_affine(self.mu0, 0.0, 0.0, _PAIRS)
+        G = self._pair_grams
+        return np.tensordot(P0, G, 1), np.tensordot(P1, G, 1)
+
+    def _closed_form_candidate(self):
+        """``(sigma, v)`` from eqs. (sigmac) and (K), or None (gamma = 0)."""
+        if self.params.gamma == 0.0:
+            return None
+        from .analytic import critical_mode
+        cm = critical_mode(self.params)
+        v = np.zeros(self.size)
+        v[0] = 1.0                                     # xi: sin(2 pi x)
+        v[self.basis.dim + self.n_modes] = cm.kappa    # theta: kappa (1 - cos 2 pi x)
+        return float(cm.sigma_c), v
 
     def sigma_c(self):
         """Smallest positive sigma at which ``H0 + sigma H1`` is singular, eq. (sigmac).
@@ -613,14 +772,29 @@ class GalerkinRod:
         """Test functions of the ``crease`` and ``ellipticity`` events (continuation protocol)."""
         return {"crease": self.crease_margin, "ellipticity": self.legendre_margin}
 
+    def series(self, order=None):
+        """Taylor series of the bifurcated branch at the pitchfork (cached per order).
+
+        See :func:`galerkin_rod.series.branch_series`; ``order`` defaults to
+        :data:`galerkin_rod.series.DEFAULT_ORDER`.
+
+        Returns
+        -------
+        BranchSeries
+        """
+        from .series import DEFAULT_ORDER, branch_series
+        order = DEFAULT_ORDER if order is None else int(check_scalar("order", order, lo=3))
+        ser = self._series.get(order)
+        if ser is None:
+            ser = self._series[order] = branch_series(self, order)
+        return ser
+
     @single_threaded_blas
-    def equilibrium(self, eta, **kwargs):
+    def equilibrium(self, eta, method="series", **kwargs):
         """Equilibrium on the bifurcated branch at the Lyapunov-Schmidt amplitude ``eta``.
 
         ``eta = <u, u_c> / <u_c, u_c>`` with ``u = (mu - mu0, theta)`` and
-        ``u_c = (sin 2 pi x, kappa (1 - cos 2 pi x))``.  See
-        :func:`galerkin_rod.equilibrium.solve_equilibrium` (keyword arguments
-        ``step``, ``tol``, ``max_iter``).
+        ``u_c = (sin 2 pi x, kappa (1 - cos 2 pi x))``.  See :meth:`equilibria`.
 
         Returns
         -------
@@ -632,17 +806,42 @@ class GalerkinRod:
         EquilibriumError
             If Newton fails (status and reason attached).
         """
-        from .equilibrium import solve_equilibrium
-        return solve_equilibrium(self, eta, **kwargs)
+        eta = check_scalar("eta", eta)
+        if eta == 0.0:
+            raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight "
+                             "state (a = 0) at every sigma; give eta != 0")
+        return self.equilibria([eta], method=method, **kwargs)[0]
 
     @single_threaded_blas
-    def equilibria(self, etas, **kwargs):
-        """Equilibria at several amplitudes (one sign, increasing |eta|) from one march.
+    def equilibria(self, etas, method="series", **kwargs):
+        """Equilibria at several amplitudes (one sign, increasing |eta|).
 
-        See :func:`galerkin_rod.equilibrium.march_equilibria`.
+        Parameters
+        ----------
+        etas : array_like
+        method : {"series", "march"}
+            ``"series"`` (default): Newton corrections of the branch series
+            (:meth:`series`), all amplitudes in one batch, marching only
+            beyond the reach of the series
+            (:func:`galerkin_rod.series.series_equilibria`; keywords
+            ``order``, ``tol``, ``max_iter``, ``polish_steps``).
+            ``"march"``: one amplitude march from the pitchfork
+            (:func:`galerkin_rod.equilibrium.march_equilibria`; keywords
+            ``step``, ``tol``, ``max_iter``).  Both return converged
+            solutions of the same discrete problem.
+
+        Returns
+        -------
+        list of Equilibrium
         """
-        from .equilibrium import march_equilibria
-        return march_equilibria(self, etas, **kwargs)
+        if method == "series":
+            from .series import series_equilibria
+            order = kwargs.pop("order", None)
+            return series_equilibria(self, etas, series=self.series(order), **kwargs)
+        if method == "march":
+            from .equilibrium import march_equilibria
+            return march_equilibria(self, etas, **kwargs)
+        raise ValueError(f"method = {method!r} is not one of ('series', 'march')")
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
                direction=+1, progress=None, **changes):

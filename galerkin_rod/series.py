@@ -1,0 +1,280 @@
+"""The bifurcated branch as a Taylor series in the amplitude eta (high-order Lyapunov-Schmidt).
+
+At the pitchfork ``(a, sigma) = (0, sigma_c)`` the branch of the modal
+potential is analytic in the Lyapunov-Schmidt amplitude ``eta`` (eq.
+(decomp)):
+
+    a(eta) = sum_{k>=1} a_k eta^k,      sigma(eta) = sum_{k>=0} s_k eta^k,
+
+with ``a_1 = u_c`` (eq. (Nuc)), ``s_0 = sigma_c`` (eq. (sigmac)) and
+``s_2 = beta''(0) / 2`` (eq. (bpp)); by the Z2 symmetry ``s_k = 0`` for odd
+``k``.  Substituting into ``gradient(a, sigma) = 0`` and
+``l . a = eta`` and collecting ``eta^k`` gives, for every ``k >= 2``, one
+linear system with the *same* matrix
+
+    [ H_c      H_sigma u_c ] [ a_k     ]   [ -T_k ]
+    [ l^T      0           ] [ s_{k-1} ] = [  0   ],
+
+``H_c = hessian(0, sigma_c)``, ``H_sigma = hessian_sigma(0)``, ``l`` the
+amplitude functional, and ``T_k`` the ``eta^k`` coefficient of the gradient
+computed from the orders below ``k`` (a Taylor-mode evaluation of the
+energy density, :class:`galerkin_rod.energy.GradientJet`).  The matrix is
+regular because the crossing is transversal (``u_c . H_sigma u_c != 0``,
+eq. (fab)).  One factorisation therefore gives the branch to any order;
+this is the asymptotic numerical method (ANM) of Cochelin, Damil and
+Potier-Ferry started at a simple pitchfork.
+
+The series is a *predictor*: :func:`series_equilibria` corrects it by
+Newton at every requested amplitude, so reported equilibria are converged
+solutions of the discrete problem, exactly as from the amplitude march.
+
+References
+----------
+B. Cochelin, "A path-following technique via an asymptotic-numerical
+method", Computers & Structures 53 (1994) 1181-1192.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._blas import single_threaded_blas
+from .energy import GradientJet
+from .params import check_scalar
+
+__all__ = ["BranchSeries", "branch_series", "series_equilibria", "DEFAULT_ORDER", "REACH_DELTA"]
+
+#: Default order of :func:`branch_series` (see ``docs/branch.md``: at the
+#: canonical parameters the series predicts sigma to better than 1e-7 at
+#: eta <= 0.08 for every n_modes, and Newton corrects the rest).
+DEFAULT_ORDER = 16
+#: :func:`series_equilibria` corrects series predictions only for ``|eta|`` within
+#: ``BranchSeries.validity(REACH_DELTA)`` and marches beyond.
+REACH_DELTA = 1e-4
+
+
+@dataclass(frozen=True, eq=False)
+class BranchSeries:
+    """Taylor coefficients of the branch ``a(eta)``, ``sigma(eta)`` at the pitchfork.
+
+    Attributes
+    ----------
+    sigma_coefficients : ndarray, shape (order,)
+        ``s_0 .. s_{order-1}`` (``s_0 = sigma_c``, ``s_2 = beta''(0)/2``;
+        odd ones vanish to rounding by symmetry).
+    a_coefficients : ndarray, shape (order + 1, size)
+        ``a_0 = 0, a_1 = u_c, ..., a_order`` (coefficient vectors of the
+        discretization).
+    order : int
+    model : discretization the series belongs to
+    null_residual : float
+        ``|H_c u_c| / |H_c|`` (0 to rounding at an exact pitchfork).
+    """
+
+    sigma_coefficients: np.ndarray
+    a_coefficients: np.ndarray = field(repr=False)
+    order: int
+    model: object = field(repr=False)
+    null_residual: float = 0.0
+
+    @property
+    def beta2(self):
+        """``beta''(0) = 2 s_2`` (eq. (bpp))."""
+        return 2.0 * float(self.sigma_coefficients[2])
+
+    def sigma(self, eta):
+        """``sigma(eta)`` from the truncated series (broadcasts over ``eta``)."""
+        eta = np.asarray(eta, dtype=float)
+        return np.polynomial.polynomial.polyval(eta, self.sigma_coefficients)
+
+    def a(self, eta):
+        """Coefficient vector ``a(eta)`` from the truncated series.
+
+        A scalar ``eta`` gives shape ``(size,)``; a 1-D array gives ``(len(eta), size)``.
+        """
+        eta = np.asarray(eta, dtype=float)
+        powers = eta[..., None] ** np.arange(self.a_coefficients.shape[0])
+        return powers @ self.a_coefficients
+
+    def radius(self):
+        """Estimated radius of convergence in eta from the last even sigma coefficients.
+
+        ``sqrt(|s_{2m-2} / s_{2m}|)`` for the largest available ``2m``
+        (Cauchy-Hadamard / ratio estimate; a rough guide, not a bound).
+        """
+        s = self.sigma_coefficients
+        m = (len(s) - 1) // 2 * 2
+        if m < 4 or s[m] == 0.0:
+            return math.inf
+        return float(math.sqrt(abs(s[m - 2] / s[m])))
+
+    def validity(self, delta=1e-6):
+        """Cochelin's validity range ``(delta |a_1| / |a_order|)^(1/(order-1))``.
+
+        Within it the last term of ``a(eta)`` is below ``delta`` times the
+        first; beyond it the truncated series should not be trusted.
+        """
+        delta = check_scalar("delta", delta, lo=0.0, lo_open=True)
+        n1 = np.linalg.norm(self.a_coefficients[1])
+        nK = np.linalg.norm(self.a_coefficients[-1])
+        if nK == 0.0:
+            return math.inf
+        return float((delta * n1 / nK) ** (1.0 / (self.order - 1)))
+
+
+@single_threaded_blas
+def branch_series(d, order=DEFAULT_ORDER):
+    """Taylor series of the bifurcated branch at the pitchfork, to ``order``.
+
+    Parameters
+    ----------
+    d : GalerkinRod
+        (any discretization with ``density``, ``mu0``, ``field_matrix()``,
+        ``straight_pencil()``, ``sigma_c``, ``critical_vector`` and
+        ``amplitude_vector``).
+    order : int
+        Highest power of eta in ``a(eta)``, >= 3 (``s_2`` needs order 3).
+
+    Returns
+    -------
+    BranchSeries
+
+    Raises
+    ------
+    ValueError
+        On a bad ``order``, or if the bordered matrix is singular
+        (non-transversal crossing, eq. (fab)).
+
+    Notes
+    -----
+    Cost: one inverse of the ``(size + 1)``-square bordered matrix and, per
+    order, one batched Cauchy product on the quadrature grid, one load
+    ``B^T W`` and one matrix-vector product.
+    """
+    order = int(check_scalar("order", order, lo=3))
+    n = int(d.size)
+    sc = float(d.sigma_c())
+    c = np.asarray(d.critical_vector(), dtype=float)
+    ell = d.amplitude_vector
+    ell = np.asarray(ell() if callable(ell) else ell, dtype=float)
+    c = c / float(ell @ c)
+    H0, H1 = d.straight_pencil()
+    Hc = H0 + sc * H1
+    H1c = H1 @ c
+    K = np.empty((n + 1, n + 1))
+    K[:n, :n], K[:n, n], K[n, :n], K[n, n] = Hc, H1c, ell, 0.0
+    try:
+        Kinv = np.linalg.inv(K)[:, :n]
+    except np.linalg.LinAlgError:
+        raise ValueError("the bordered matrix [[H_c, H_sigma u_c], [l, 0]] is singular: the "
+                         "crossing at sigma_c is not transversal (eq. (fab))") from None
+    null_res = float(np.linalg.norm(Hc @ c) / max(np.linalg.norm(Hc), np.finfo(float).tiny))
+    B, w = d.field_matrix()               # z = (B a).reshape(3, M); load(r) = B^T (w r)
+    M = w.size
+    # (a_k, s_{k-1}) = -Kinv . load(dw_k) = KB(dw_k), where
+    # dw_k = P0_k + sum_{j <= k-2} s_j P1_{k-j}: s_{k-1} P1_1 is the H_sigma u_c column of the
+    # bordered matrix and s_k P1_0 has zero load.  P0_k + s_0 P1_k (without the z_k terms,
+    # which are zero at this point) is TP conv_k; the history enters through Q[m] = KB P1_m.
+    BtW = B.T * np.tile(-w, 3)            # minus the load: -B^T W
+
+    def KB(v):
+        return Kinv @ (BtW @ v)
+
+    jet = GradientJet(d.density, d.mu0, M, order)
+    T0, T1 = jet.output_maps()
+    TP = T0 + sc * T1
+    A = np.zeros((order + 1, n))
+    s = np.zeros(order + 1)
+    Q = np.zeros((order + 1, n + 1))
+    A[1], s[0] = c, sc
+    _, P1 = jet.store(1, jet.convolution(1), (B @ c).reshape(3, M))
+    Q[1] = KB(P1.ravel())
+    for k in range(2, order + 1):
+        conv = jet.convolution(k)
+        sol = KB((TP @ conv).ravel())
+        if k > 2:
+            sol += s[1:k - 1] @ Q[k - 1:1:-1]
+        A[k], s[k - 1] = sol[:n], sol[n]
+        _, P1 = jet.store(k, conv, (B @ A[k]).reshape(3, M))
+        Q[k] = KB(P1.ravel())
+    return BranchSeries(s[:order].copy(), A, order, d, null_res)
+
+
+def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, polish_steps=1,
+                      series=None, reach_delta=REACH_DELTA):
+    """Equilibria at amplitudes ``etas``: series predictor, Newton corrector.
+
+    The branch series (:func:`branch_series`) predicts ``a(eta)``,
+    ``sigma(eta)`` at every requested amplitude within its reach
+    (:meth:`BranchSeries.validity` with ``reach_delta``); those are corrected
+    together by the batched bordered Newton method at fixed eta
+    (:func:`galerkin_rod.continuation.newton_equilibria`), converged to
+    ``max |residual| <= tol``.  A correction larger than a tenth of the
+    predicted state is rejected (the prediction was not close to the
+    branch).  Amplitudes beyond the reach, or whose correction failed, are
+    marched (:func:`galerkin_rod.equilibrium.march_equilibria`) from the
+    last two converged ones, so the result is always the set of converged
+    equilibria the march would give.
+
+    Parameters
+    ----------
+    d : GalerkinRod
+    etas : array_like
+        Non-zero amplitudes of one sign, strictly increasing in ``|eta|``.
+    order : int
+        Series order (ignored if ``series`` is given).
+    tol, max_iter : Newton tolerance and iteration limit.
+    polish_steps : int
+        Extra Newton steps after convergence (kept while they halve the
+        residual); a prediction that already meets ``tol`` is returned as is.
+    series : BranchSeries, optional
+        Reuse a computed series.
+    reach_delta : float
+        Relative size of the last series term that bounds the reach.
+
+    Returns
+    -------
+    list of Equilibrium
+        ``iterations`` counts the Newton steps from the series prediction
+        (from the march predictor for marched amplitudes).
+
+    Raises
+    ------
+    EquilibriumError
+        If the march fails at some amplitude.
+    """
+    from .continuation import newton_equilibria
+    from .equilibrium import Equilibrium, check_etas, march_equilibria
+
+    etas = check_etas(etas)
+    max_iter = int(check_scalar("max_iter", max_iter, lo=1))
+    polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
+    ser = branch_series(d, order) if series is None else series
+    reach = ser.validity(reach_delta)
+    inside = np.abs(etas) <= reach
+    targets = etas[inside]
+    if not inside.all() and targets.size < 2:
+        # seed the march with two series points at the edge of the reach
+        sign = 1.0 if etas[0] > 0 else -1.0
+        seeds = sign * reach * np.array([0.9, 1.0])
+        targets = np.concatenate([targets, seeds[np.abs(seeds) > np.abs(targets[-1:]).max(initial=0)]])
+    A0 = ser.a(targets)
+    results = newton_equilibria(d, A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
+                                polish_steps=polish_steps) if targets.size else []
+    found = {}
+    for e, a0, res in zip(targets, A0, results):
+        if res.converged and np.linalg.norm(res.a - a0) <= 0.1 * np.linalg.norm(a0):
+            found[float(e)] = Equilibrium(float(res.sigma), float(res.eta), res.a,
+                                          int(res.iterations), float(res.residual), d)
+    out = [found.get(float(e)) for e in etas]
+    missing = [i for i, q in enumerate(out) if q is None]
+    if missing:
+        first = etas[missing[0]]
+        hist = [(q.eta, q.a, q.sigma) for q in sorted(found.values(), key=lambda q: abs(q.eta))
+                if abs(q.eta) < abs(first)][-2:]
+        for i, q in zip(missing, march_equilibria(d, etas[missing], tol=tol, max_iter=max_iter,
+                                                  history=hist)):
+            out[i] = q
+    return out
