@@ -530,97 +530,95 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
         return R
 
     def factorise(idx):
-        # Jacobians of every target (the grid evaluation of the last residual is reused:
-        # the batch methods cache it for the same states), factorised where needed
-        Zi = Z
-        J = np.empty((T, n + 1, n + 1))
+        # the grid evaluation of the last residual is reused (the batch methods cache it row
+        # by row), so a Jacobian costs only its assembly
+        Zi = Z[idx]
+        J = np.empty((len(idx), n + 1, n + 1))
         J[:, :n, :n] = d.hessian_batch(Zi[:, :n], Zi[:, n])
         J[:, :n, n] = d.gradient_sigma_batch(Zi[:, :n])
         J[:, n, :n], J[:, n, n] = ell, 0.0
         if not np.all(np.isfinite(J)):
             raise np.linalg.LinAlgError("non-finite Jacobian")
-        J = J[idx]
-        if n < _INVERSE_BELOW:          # tiny systems: explicit inverses, one batched call
-            return list(np.linalg.inv(J))
+        if inverse:                     # tiny systems: explicit inverses, one batched call
+            return np.linalg.inv(J)
         return [scipy.linalg.lu_factor(Jt, check_finite=False) for Jt in J]
 
-    def solve(f, r):
-        return f @ r if isinstance(f, np.ndarray) else scipy.linalg.lu_solve(f, r, check_finite=False)
-
+    inverse = n < _INVERSE_BELOW
     iters = np.zeros(T, dtype=int)
     reason = [""] * T
-    all_rows = np.arange(T)
     try:
-        R = residual(all_rows, Z)
+        R = residual(np.arange(T), Z)
     except _EVAL_ERRORS as exc:
         return [NewtonResult(False, "domain", _domain_reason(exc, 0), 0, math.inf)] * T
     res = np.max(np.abs(R), axis=1)
-    lu = [None] * T
-    fresh = np.zeros(T, dtype=bool)
+    jac = np.empty((T, n + 1, n + 1)) if inverse else [None] * T
+    has_jac = np.zeros(T, dtype=bool)
+    fresh = np.zeros(T, dtype=bool)      # the Jacobian was formed at the current state
     half = np.ones(T)
-    polish = np.full(T, -1)          # -1: iterating; >= 0: polish steps taken since tol
-    active = [t for t in range(T) if not res[t] <= tol]
-    while active:
-        for t in list(active):
-            if polish[t] < 0 and res[t] <= tol:
-                polish[t] = 0
-            if polish[t] >= polish_steps or res[t] == 0.0:
-                active.remove(t)
-            elif polish[t] < 0 and (iters[t] >= max_iter or not math.isfinite(res[t])):
-                reason[t] = (f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > "
-                             f"tol {tol:.1e})")
-                active.remove(t)
-        if not active:
+    polish = np.full(T, -1)              # -1: iterating; >= 0: polish steps since reaching tol
+    active = ~(res <= tol)               # a prediction that meets tol is returned as it is
+    while True:
+        polish[active & (polish < 0) & (res <= tol)] = 0
+        active &= ~((polish >= polish_steps) | (res == 0.0))
+        for t in np.flatnonzero(active & (polish < 0) & ((iters >= max_iter) | ~np.isfinite(res))):
+            reason[t] = (f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > tol "
+                         f"{tol:.1e})")
+            active[t] = False
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
             break
-        need = [t for t in active if lu[t] is None]
-        if need:
+        need = idx[~has_jac[idx]]
+        if need.size:
             try:
-                for t, f in zip(need, factorise(need)):
-                    lu[t], fresh[t] = f, True
+                f = factorise(need)
             except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
                 for t in need:
                     if polish[t] < 0:
                         reason[t] = f"the Jacobian could not be formed or factorised ({exc})"
-                    active.remove(t)
+                    active[t] = False
                 continue
-        idx = np.array(active)
-        trial = Z.copy()
-        trial[idx] -= np.array([half[t] * solve(lu[t], R[t]) for t in active])
+            if inverse:
+                jac[need] = f
+            else:
+                for t, ft in zip(need, f):
+                    jac[t] = ft
+            has_jac[need] = fresh[need] = True
+        if inverse:
+            steps = np.einsum("tij,tj->ti", jac[idx], R[idx])
+        else:
+            steps = np.array([scipy.linalg.lu_solve(jac[t], R[t], check_finite=False) for t in idx])
+        trial = Z[idx] - half[idx, None] * steps
         try:
-            Rt = residual(all_rows, trial)[idx]
+            Rt = residual(idx, trial)
         except _EVAL_ERRORS as exc:
-            for t in active:
-                if fresh[t]:
-                    half[t] *= 0.5
-                lu[t] = None if not fresh[t] else lu[t]
+            stale = idx[~fresh[idx]]
+            if stale.size:                      # retry with fresh Jacobians first
+                has_jac[stale] = False
+                continue
+            half[idx] *= 0.5
             if np.all(half[idx] < 0.5 ** 5):
-                for t in active:
+                for t in idx:
                     reason[t] = reason[t] or _domain_reason(exc, int(iters[t]))
-                break
+                    active[t] = False
             continue
         rt = np.max(np.abs(Rt), axis=1)
-        for j, t in enumerate(active):
-            ok = math.isfinite(rt[j]) and (rt[j] < res[t] or polish[t] >= 0 and rt[j] <= res[t])
-            if ok:
-                Z[t] = trial[t]
-                R[t] = Rt[j]
-                halved = rt[j] < 0.5 * res[t]
-                res[t], half[t], fresh[t] = rt[j], 1.0, False
-                if polish[t] >= 0:
-                    polish[t] = polish[t] + 1 if halved else polish_steps
-                else:
-                    iters[t] += 1
-                if not halved:
-                    lu[t] = None                # slow contraction: refresh the Jacobian
-            elif polish[t] >= 0:
-                polish[t] = polish_steps        # polishing stalled
-            elif fresh[t]:
-                half[t] *= 0.5
-                if half[t] < 0.5 ** 5:
-                    reason[t] = "no decrease of the residual after 5 step halvings"
-                    active.remove(t)
-            else:
-                lu[t] = None                    # rejected chord step: refresh
+        old, pol = res[idx], polish[idx] >= 0
+        ok = np.isfinite(rt) & ((rt < old) | (pol & (rt <= old)))
+        halved = rt < 0.5 * old
+        acc = idx[ok]
+        Z[acc], R[acc], res[acc] = trial[ok], Rt[ok], rt[ok]
+        half[acc], fresh[acc] = 1.0, False
+        iters[idx[ok & ~pol]] += 1
+        polish[idx[ok & pol & halved]] += 1
+        polish[idx[pol & ~(ok & halved)]] = polish_steps     # polishing stalled or ended
+        has_jac[idx[ok & ~halved]] = False                   # slow contraction: refresh
+        rejected = idx[~ok & ~pol]
+        has_jac[rejected[~fresh[rejected]]] = False          # rejected chord step: refresh
+        halve = rejected[fresh[rejected]]                    # rejected Newton step: halve it
+        half[halve] *= 0.5
+        for t in halve[half[halve] < 0.5 ** 5]:
+            reason[t] = "no decrease of the residual after 5 step halvings"
+            active[t] = False
     out = []
     for t in range(T):
         it = int(iters[t])

@@ -512,20 +512,32 @@ class GalerkinRod:
 
     # -- batches of states (used by the batched Newton of the series predictor) -------
     def _batch_partials(self, A):
-        """``(P0, P1)``, shape ``(9, M, T)`` each, for the states ``A`` (cached for the last batch)."""
+        """``(P0, P1)``, shape ``(9, M, T)`` each, for the states ``A``.
+
+        The last batch is cached row by row: a batch made of its rows (the
+        Jacobians of states whose residuals were just evaluated) reuses it.
+        """
         A = np.asarray(A, dtype=float)
         if A.ndim != 2 or A.shape[1] != self.size:
             raise ValueError(f"A has shape {A.shape}; expected (T, {self.size}) = (T, size)")
-        key = A.tobytes()
-        if self._last_batch is None or self._last_batch[0] != key:
-            z = self._ops.fields_batch(A)
-            mu = self.mu0 + z[0]
-            if not np.all(np.isfinite(z)):
-                raise ValueError("A gives non-finite fields on the grid")
-            if mu.min() <= 0.0:
-                raise ValueError(f"A gives mu = mu0 + xi = {mu.min()!r} <= 0 on the grid: outside "
-                                 "the admissible set mu > 0 where w is defined")
-            self._last_batch = (key, self.density.partials_affine(mu, z[1], z[2], _FIRST + _PAIRS))
+        keys = [row.tobytes() for row in A]
+        last = self._last_batch
+        if last is not None:
+            cols = [last[0].get(k) for k in keys]
+            if None not in cols:
+                P0, P1 = last[1]
+                if cols == list(range(P0.shape[2])):
+                    return P0, P1
+                return P0[:, :, cols], P1[:, :, cols]
+        z = self._ops.fields_batch(A)
+        mu = self.mu0 + z[0]
+        if not np.all(np.isfinite(z)):
+            raise ValueError("A gives non-finite fields on the grid")
+        if mu.min() <= 0.0:
+            raise ValueError(f"A gives mu = mu0 + xi = {mu.min()!r} <= 0 on the grid: outside "
+                             "the admissible set mu > 0 where w is defined")
+        self._last_batch = ({k: t for t, k in enumerate(keys)},
+                            self.density.partials_affine(mu, z[1], z[2], _FIRST + _PAIRS))
         return self._last_batch[1]
 
     def gradient_batch(self, A, sigmas):
