@@ -228,7 +228,8 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
     tol, max_iter : Newton tolerance and iteration limit.
     polish_steps : int
         Extra Newton steps after convergence (kept while they halve the
-        residual); a prediction that already meets ``tol`` is returned as is.
+        residual); a prediction already 1000 times below ``tol`` is returned
+        as it is.
     series : BranchSeries, optional
         Reuse a computed series.
     reach_delta : float

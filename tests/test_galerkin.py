@@ -8,6 +8,7 @@ from hypothesis import given, settings, strategies as st
 from scipy.optimize import brentq
 
 from galerkin_rod import CANONICAL, Params, critical_mode, critical_values, mu0, sigma_c
+from galerkin_rod.analytic import sigma_of_omega
 from galerkin_rod.galerkin import GalerkinRod
 from strategies import params
 
@@ -285,3 +286,54 @@ def test_bad_calls():
 def test_no_positive_critical_value_without_surface_tension():
     with pytest.raises(ValueError, match="positive critical"):
         GalerkinRod(Params(0.1, 0.2, 0.0), 3).sigma_c()
+
+
+# ---------------------------------------------------------------- certified null pair
+def _pencil_pair(rod):
+    from galerkin_rod.galerkin import pencil_spectrum
+    H0, H1 = rod.straight_pencil()
+    sp = pencil_spectrum(H0, H1, rod.basis, 1)
+    return float(sp.sigma[0]), sp.modes[0] / sp.modes[0][0]
+
+
+@settings(max_examples=max(3, settings.default.max_examples // 3))
+@given(params(), st.sampled_from(["truncated", "exact"]))
+def test_certified_null_pair_equals_the_generalized_eigenproblem(p, surface):
+    rod = GalerkinRod(p, 6, surface=surface)
+    sc, v = _pencil_pair(rod)
+    assert rod.sigma_c() == pytest.approx(sc, rel=1e-11)
+    np.testing.assert_allclose(rod.critical_vector(), v, atol=1e-9)
+
+
+def test_wrong_candidates_fall_back_to_the_pencil(monkeypatch):
+    ref = GalerkinRod(CANONICAL, 6)
+    sc, v = _pencil_pair(ref)
+    # a null pair of the 4 pi mode is exact but not the smallest: the Cholesky check rejects it
+    s4 = float(sigma_of_omega(CANONICAL, 4 * math.pi))
+    rod = GalerkinRod(CANONICAL, 6)
+    bad = np.zeros(rod.size)
+    bad[1] = 1.0
+    monkeypatch.setattr(GalerkinRod, "_closed_form_candidate", lambda self: (s4, bad))
+    assert rod.sigma_c() == pytest.approx(sc, rel=1e-13)
+    monkeypatch.setattr(GalerkinRod, "_closed_form_candidate", lambda self: None)
+    rod = GalerkinRod(CANONICAL, 6)
+    assert rod.sigma_c() == pytest.approx(sc, rel=1e-13)
+    np.testing.assert_allclose(rod.critical_vector(), v, atol=1e-12)
+
+
+def test_single_threaded_blas_is_reentrant_and_restores():
+    from galerkin_rod._blas import _blas_libs, single_threaded_blas
+    libs = _blas_libs()
+    before = [lib.get_num_threads() for lib in libs]
+
+    @single_threaded_blas
+    def inner():
+        return [lib.get_num_threads() for lib in libs]
+
+    @single_threaded_blas
+    def outer():
+        return inner(), [lib.get_num_threads() for lib in libs]
+
+    nested, after_inner = outer()
+    assert all(n == 1 for n in nested + after_inner)
+    assert [lib.get_num_threads() for lib in libs] == before
