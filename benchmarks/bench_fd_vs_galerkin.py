@@ -6,12 +6,14 @@ the discretization, its sigma_c, critical vector and pitchfork predictor
 included), BLAS on one thread.
 
 Branch (sigma at eta = 0.02, 0.05, 0.08, 0.10)
-    * ``galerkin``: ``GalerkinRod(CANONICAL, N)`` and
-      :func:`galerkin_rod.equilibrium.march_equilibria` (one march in
-      steps of 0.01 through the four amplitudes, the protocol's dense
-      bordered Newton ``newton_equilibrium``);
-    * ``fd_dense``: ``FiniteDifferenceRod(CANONICAL, n)``, same march, same
-      dense solver (what the protocol gives any discretization);
+    * ``galerkin``: ``GalerkinRod(CANONICAL, N).equilibria(etas)``, the
+      library default: the branch series at the pitchfork predicts the four
+      amplitudes and one batched Newton corrects them
+      (:func:`galerkin_rod.series.series_equilibria`);
+    * ``fd_dense``: ``FiniteDifferenceRod(CANONICAL, n)`` and
+      :func:`galerkin_rod.equilibrium.march_equilibria` (pitchfork predictor,
+      steps of <= 0.03 in eta, the protocol's dense bordered Newton: what the
+      protocol gives any discretization);
     * ``fd_banded``: same march with the banded bordered Newton
       (``FiniteDifferenceRod.equilibria``, O(n) per iteration);
     * ``fd_richardson``: Richardson extrapolation (orders 2, 4) of the
@@ -245,8 +247,10 @@ def main():
         "timing": f"best of >= {REPEAT} (up to 10 for runs under 1 s in total) in one process, wall clock, OPENBLAS_NUM_THREADS="
                   f"{os.environ.get('OPENBLAS_NUM_THREADS')}, set-up (sigma_c, critical vector, "
                   "pitchfork predictor) included",
-        "march": "march_equilibria: pitchfork predictor, then steps of <= 0.03 in eta with a secant "
-                 "predictor through eta = 0.02, 0.05, 0.08, 0.1; Newton tol 1e-10 + polish",
+        "march": "FD: march_equilibria, pitchfork predictor, then steps of <= 0.03 in eta with a "
+                 "secant predictor through eta = 0.02, 0.05, 0.08, 0.1; Newton tol 1e-10 + polish. "
+                 "Galerkin: series_equilibria (branch series predictor, batched Newton, tol 1e-10 "
+                 "+ polish)",
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                     "python": platform.python_version(), "numpy": np.__version__},
         "branch_rows": branch,

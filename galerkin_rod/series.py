@@ -265,10 +265,14 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
     results = newton_equilibria(d, A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
                                 polish_steps=polish_steps) if targets.size else []
     found = {}
-    for e, a0, res in zip(targets, A0, results):
-        if res.converged and np.linalg.norm(res.a - a0) <= 0.1 * np.linalg.norm(a0):
-            found[float(e)] = Equilibrium(float(res.sigma), float(res.eta), res.a,
-                                          int(res.iterations), float(res.residual), d)
+    ok = [i for i, res in enumerate(results) if res.converged]
+    if ok:                                        # corrections must be small against the state
+        corr = np.linalg.norm(np.array([results[i].a for i in ok]) - A0[ok], axis=1)
+        ok = [i for i, c in zip(ok, corr <= 0.1 * np.linalg.norm(A0[ok], axis=1)) if c]
+    for i in ok:
+        res = results[i]
+        found[float(targets[i])] = Equilibrium(res.sigma, res.eta, res.a, res.iterations,
+                                               res.residual, d)
     out = [found.get(float(e)) for e in etas]
     missing = [i for i, q in enumerate(out) if q is None]
     if missing:
