@@ -8,7 +8,9 @@ several repeats):
 * ``gradient``  -- assembly of sum_i B_i^T W dw_i from weights on the grid;
 * ``hessian``   -- assembly of sum_ij B_i^T W diag(d2w_ij) B_j from weights;
 * ``pair``      -- the full ``GalerkinRod.gradient_hessian(a, sigma)`` call;
-* ``density``   -- the EnergyDensity partials that ``pair`` needs (same for both).
+* ``density``   -- the EnergyDensity partials that ``pair`` needs (same for both);
+* ``batch``     -- ``GalerkinRod.hessian_batch`` for T = 4 and 35 states, dense
+                   basis matrices against FFT moments (sets ``BATCH_FFT_WORK``).
 
 Writes ``benchmarks/results/bench_transforms.json`` and ``.png``; the JSON
 records the measured crossover (smallest N from which FFT stays faster for
@@ -41,7 +43,8 @@ sys.path.insert(0, str(ROOT))
 
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.basis import fft_backend  # noqa: E402
-from galerkin_rod.galerkin import FFT_CROSSOVER_N, GalerkinRod  # noqa: E402
+from galerkin_rod import galerkin as _galerkin  # noqa: E402
+from galerkin_rod.galerkin import BATCH_FFT_WORK, FFT_CROSSOVER_N, GalerkinRod  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 NS = [2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256]
@@ -110,6 +113,24 @@ def plot(rows, path):
     fig.savefig(path, dpi=120)
 
 
+def measure_batch(n, T):
+    """Seconds of ``hessian_batch`` for T states, dense and FFT (the threshold forced)."""
+    rod = GalerkinRod(CANONICAL, n)
+    rng = np.random.default_rng(1)
+    A = 1e-3 * rng.normal(size=(T, rod.size))
+    s = np.full(T, SIGMA)
+    out = {}
+    saved = _galerkin._batch_fft
+    try:
+        for how, use_fft in (("dense", False), ("fft", True)):
+            _galerkin._batch_fft = lambda n_modes, T, use_fft=use_fft: use_fft
+            rod.hessian_batch(A, s)
+            out[how] = best(lambda: rod.hessian_batch(A, s))
+    finally:
+        _galerkin._batch_fft = saved
+    return dict(n_modes=n, T=T, dense=out["dense"], fft=out["fft"])
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -119,6 +140,10 @@ def main():
         print(f"N={n:4d}  pair dense {1e6 * r['pair_dense']:9.1f} us  fft {1e6 * r['pair_fft']:9.1f} us"
               f"  (density {1e6 * r['density']:7.1f} us)", flush=True)
     cross = {k: crossover(rows, k) for k in ("values", "gradient", "hessian", "pair")}
+    batch = [measure_batch(n, T) for n in (4, 8, 16, 24, 32, 48) for T in (4, 35)]
+    for b in batch:
+        print(f"hessian_batch N={b['n_modes']:3d} T={b['T']:3d}  dense {1e6 * b['dense']:9.1f} us  "
+              f"fft {1e6 * b['fft']:9.1f} us", flush=True)
     n16 = next(r for r in rows if r["n_modes"] == 16)
     result = {
         "what": "dense vs FFT transforms of GalerkinRod (truncated surface, canonical params)",
@@ -129,6 +154,8 @@ def main():
         "rows": rows,
         "crossover_n_modes": cross,
         "FFT_CROSSOVER_N_in_code": FFT_CROSSOVER_N,
+        "batch_hessian": batch,
+        "BATCH_FFT_WORK_in_code": BATCH_FFT_WORK,
         "n16_pair_us": {"dense": 1e6 * n16["pair_dense"], "fft": 1e6 * n16["pair_fft"],
                         "density_share_of_dense": n16["density"] / n16["pair_dense"]},
     }

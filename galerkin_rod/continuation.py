@@ -474,9 +474,9 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
     return NewtonResult(True, status, reason, it, res, z[:n], float(z[n]), eta)
 
 
-#: below this size :func:`newton_equilibria` stores explicit inverses of the bordered
-#: Jacobians (one batched LAPACK call; Python overhead dominates there), above it LU factors.
-_INVERSE_BELOW = 64
+#: below this size :func:`newton_equilibria` keeps the bordered Jacobians and solves them as
+#: one stack each step (one LAPACK call; Python overhead dominates there), above it LU factors.
+_BATCHED_BELOW = 64
 
 
 @single_threaded_blas
@@ -539,11 +539,11 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
         J[:, n, :n], J[:, n, n] = ell, 0.0
         if not np.all(np.isfinite(J)):
             raise np.linalg.LinAlgError("non-finite Jacobian")
-        if inverse:                     # tiny systems: explicit inverses, one batched call
-            return np.linalg.inv(J)
+        if batched:                     # small systems: keep the matrices, one stacked solve
+            return J
         return [scipy.linalg.lu_factor(Jt, check_finite=False) for Jt in J]
 
-    inverse = n < _INVERSE_BELOW
+    batched = n < _BATCHED_BELOW
     iters = np.zeros(T, dtype=int)
     reason = [""] * T
     try:
@@ -551,7 +551,7 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     except _EVAL_ERRORS as exc:
         return [NewtonResult(False, "domain", _domain_reason(exc, 0), 0, math.inf)] * T
     res = np.max(np.abs(R), axis=1)
-    jac = np.empty((T, n + 1, n + 1)) if inverse else [None] * T
+    jac = np.empty((T, n + 1, n + 1)) if batched else [None] * T
     has_jac = np.zeros(T, dtype=bool)
     fresh = np.zeros(T, dtype=bool)      # the Jacobian was formed at the current state
     half = np.ones(T)
@@ -577,14 +577,21 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
                         reason[t] = f"the Jacobian could not be formed or factorised ({exc})"
                     active[t] = False
                 continue
-            if inverse:
+            if batched:
                 jac[need] = f
             else:
                 for t, ft in zip(need, f):
                     jac[t] = ft
             has_jac[need] = fresh[need] = True
-        if inverse:
-            steps = np.einsum("tij,tj->ti", jac[idx], R[idx])
+        if batched:
+            try:
+                steps = np.linalg.solve(jac[idx], R[idx][:, :, None])[:, :, 0]
+            except np.linalg.LinAlgError as exc:
+                for t in idx:
+                    if polish[t] < 0:
+                        reason[t] = f"the Jacobian could not be formed or factorised ({exc})"
+                    active[t] = False
+                continue
         else:
             steps = np.array([scipy.linalg.lu_solve(jac[t], R[t], check_finite=False) for t in idx])
         trial = Z[idx] - half[idx, None] * steps

@@ -52,6 +52,7 @@ __all__ = [
     "pencil_spectrum",
     "DEFAULT_N_MODES",
     "FFT_CROSSOVER_N",
+    "BATCH_FFT_WORK",
     "TRANSFORMS",
 ]
 
@@ -66,6 +67,17 @@ DEFAULT_N_MODES = 24
 #: ``transform="auto"`` uses the FFT route for ``n_modes >= FFT_CROSSOVER_N``
 #: (measured by benchmarks/bench_transforms.py; see docs/galerkin.md).
 FFT_CROSSOVER_N = 48
+#: :meth:`GalerkinRod.hessian_batch` uses the FFT moments for ``n_modes >= 8`` and
+#: ``n_modes * T >= BATCH_FFT_WORK`` (benchmarks/bench_transforms.py, ``batch_hessian``:
+#: dense wins at N = 4 for any T and at N = 8, T = 4; even at N = 8, T = 35 and
+#: N = 16, T = 4; FFT 1.2-1.8 times faster at N = 24-48, T = 4 and 1.5-2.6 times at
+#: N = 16-48, T = 35).
+BATCH_FFT_WORK = 96
+
+
+def _batch_fft(n_modes, T):
+    """Whether :meth:`GalerkinRod.hessian_batch` takes the FFT route for T states."""
+    return n_modes >= 8 and n_modes * T >= BATCH_FFT_WORK
 TRANSFORMS = ("auto", "dense", "fft")
 
 # slots of w: 0 = mu, 1 = p = mu', 2 = q = theta'
@@ -136,16 +148,21 @@ class _DenseOperators:
 
     def bilinear_batch(self, d):
         """:meth:`bilinear` of every column of ``d`` (shape ``(6, M, T)``); ``(T, 2 dim, 2 dim)``."""
-        d = np.moveaxis(d * self.w[:, None], 2, 0)[..., None]      # (T, 6, M, 1)
-        V, D, n = self.V, self.D, self.n
-        d00, d01, d11, d02, d12, d22 = (d[:, i] for i in range(6))
-        left = np.concatenate([np.concatenate([d00 * V + d01 * D, d02 * D], axis=2),
-                               np.concatenate([d01 * V + d11 * D, d12 * D], axis=2)], axis=1)
+        V, D, n, M = self.V, self.D, self.n, self.M
+        d = np.ascontiguousarray(np.moveaxis(d * self.w[:, None], 2, 0))[..., None]  # (T, 6, M, 1)
+        T = d.shape[0]
+        left = np.empty((T, 2 * M, 2 * n))
+        np.multiply(d[:, 0], V, out=left[:, :M, :n])
+        left[:, :M, :n] += d[:, 1] * D
+        np.multiply(d[:, 3], D, out=left[:, :M, n:])
+        np.multiply(d[:, 1], V, out=left[:, M:, :n])
+        left[:, M:, :n] += d[:, 2] * D
+        np.multiply(d[:, 4], D, out=left[:, M:, n:])
         top = self._Y.T @ left                                     # (T, n, 2n)
-        H = np.empty((d.shape[0], 2 * n, 2 * n))
+        H = np.empty((T, 2 * n, 2 * n))
         H[:, :n, :] = top
         H[:, n:, :n] = np.swapaxes(top[:, :, n:], 1, 2)
-        H[:, n:, n:] = D.T @ (d22 * D)
+        H[:, n:, n:] = D.T @ (d[:, 5] * D)
         return H
 
 
@@ -550,9 +567,29 @@ class GalerkinRod:
         return self._ops.load_batch(self._batch_partials(A)[1][:3])
 
     def hessian_batch(self, A, sigmas):
-        """:meth:`hessian` of each row of ``A`` at ``sigmas``: ``(T, size, size)``."""
+        """:meth:`hessian` of each row of ``A`` at ``sigmas``: ``(T, size, size)``.
+
+        Dense basis matrices for small batches, the FFT moments (Toeplitz-plus-
+        Hankel products, O(N^2) per state) for larger ones (see
+        :data:`BATCH_FFT_WORK`); the same numbers to rounding.
+        """
         P0, P1 = self._batch_partials(A)
-        return self._ops.bilinear_batch(P0[3:] + np.asarray(sigmas, dtype=float) * P1[3:])
+        d = P0[3:] + np.asarray(sigmas, dtype=float) * P1[3:]
+        if not _batch_fft(self.n_modes, d.shape[2]):
+            return self._ops.bilinear_batch(d)
+        b, n = self.basis, self.basis.dim
+        _, M, T = d.shape
+        C, S = b.quad_coefficients(np.moveaxis(d, 2, 0).reshape(6 * T, M))
+        C, S = C.reshape(T, 6, -1), S.reshape(T, 6, -1)     # rows ordered as _PAIRS
+        vv = b.weighted_gram(C[:, 0], S[:, 0], 0, 0)
+        vd = b.weighted_gram(C[:, [1, 3]], S[:, [1, 3]], 0, 1)
+        dd = b.weighted_gram(C[:, [2, 4, 5]], S[:, [2, 4, 5]], 1, 1)
+        H = np.empty((T, 2 * n, 2 * n))
+        H[:, :n, :n] = vv + vd[:, 0] + np.swapaxes(vd[:, 0], 1, 2) + dd[:, 0]
+        H[:, :n, n:] = vd[:, 1] + dd[:, 1]
+        H[:, n:, :n] = np.swapaxes(H[:, :n, n:], 1, 2)
+        H[:, n:, n:] = dd[:, 2]
+        return H
 
     def hessian_sigma(self, a):
         """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""

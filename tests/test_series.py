@@ -279,3 +279,15 @@ def test_march_history_validation():
         march_equilibria(rod, [0.04], history=[(q.eta, q.a, q.sigma)])
     out = march_equilibria(rod, [0.08], history=[(q.eta, q.a, q.sigma)])
     assert abs(out[0].sigma - rod.equilibrium(0.08, method="march").sigma) < 1e-12
+
+
+def test_batched_hessians_fft_route_equals_dense():
+    from galerkin_rod import galerkin
+    rod = GalerkinRod(CANONICAL, 8)
+    rng = np.random.default_rng(4)
+    A = 0.03 * rng.normal(size=(20, rod.size))          # 8 * 20 >= BATCH_FFT_WORK: FFT moments
+    s = np.linspace(0.2, 0.3, 20)
+    assert rod.n_modes * len(A) >= galerkin.BATCH_FFT_WORK
+    H = rod.hessian_batch(A, s)
+    for t in (0, 7, 19):
+        np.testing.assert_allclose(H[t], rod.hessian(A[t], s[t]), rtol=0, atol=1e-12)
