@@ -488,10 +488,11 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     likewise (``d.hessian_batch``, ``d.gradient_sigma_batch``).  Each
     target's Jacobian is LU-factorised and *reused* (a chord step) while its
     residual at least halves; a slower or rejected chord step refreshes it,
-    and a rejected step with a fresh Jacobian is halved (up to 5 times).  A
-    target whose initial guess is already 1000 times below ``tol`` is
-    returned as it is; the others take up to ``polish_steps`` extra steps
-    after reaching ``tol``, kept while they halve the residual.  Targets are independent:
+    and a rejected step with a fresh Jacobian is halved (up to 5 times).
+    After reaching ``tol`` a target takes up to ``polish_steps`` extra
+    steps, kept while they halve the residual, unless its residual is already
+    1000 times below ``tol`` (then, as for an initial guess that good, it is
+    returned as it is).  Targets are independent:
     the result for one does not depend on the others.
 
     Parameters
@@ -556,10 +557,11 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     fresh = np.zeros(T, dtype=bool)      # the Jacobian was formed at the current state
     half = np.ones(T)
     polish = np.full(T, -1)              # -1: iterating; >= 0: polish steps since reaching tol
-    active = ~(res <= 1e-3 * tol)        # a prediction 1000 x below tol is returned as it is
+    final = 1e-3 * tol                   # a state 1000 x below tol is not polished further
+    active = ~(res <= final)
     while True:
         polish[active & (polish < 0) & (res <= tol)] = 0
-        active &= ~((polish >= polish_steps) | (res == 0.0))
+        active &= ~((polish >= polish_steps) | (res <= final))
         for t in np.flatnonzero(active & (polish < 0) & ((iters >= max_iter) | ~np.isfinite(res))):
             reason[t] = (f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > tol "
                          f"{tol:.1e})")

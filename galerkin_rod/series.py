@@ -173,31 +173,32 @@ def branch_series(d, order=DEFAULT_ORDER):
     null_res = float(np.linalg.norm(Hc @ c) / max(np.linalg.norm(Hc), np.finfo(float).tiny))
     B, w = d.field_matrix()               # z = (B a).reshape(3, M); load(r) = B^T (w r)
     M = w.size
-    # (a_k, s_{k-1}) = -Kinv . load(dw_k) = KB(dw_k), where
+    # (a_k, s_{k-1}) = -Kinv . load(dw_k) = KB dw_k, where
     # dw_k = P0_k + sum_{j <= k-2} s_j P1_{k-j}: s_{k-1} P1_1 is the H_sigma u_c column of the
-    # bordered matrix and s_k P1_0 has zero load.  P0_k + s_0 P1_k (without the z_k terms,
-    # which are zero at this point) is TP conv_k; the history enters through Q[m] = KB P1_m.
+    # bordered matrix and s_k P1_0 has zero load.  jet.rest(k) gives P0_k, P1_k at z_k = 0;
+    # the history enters through Q[m] = KB P1_m.
     BtW = B.T * np.tile(-w, 3)            # minus the load: -B^T W
-
-    def KB(v):
-        return Kinv @ (BtW @ v)
-
+    if n <= 48:                           # fold the load into the solve (one product per use)
+        KBm = Kinv @ BtW
+        KB = KBm.__matmul__
+    else:                                 # large bases: two cheaper products
+        def KB(v):
+            return Kinv @ (BtW @ v)
     jet = GradientJet(d.density, d.mu0, M, order)
-    T0, T1 = jet.output_maps()
-    TP = T0 + sc * T1
     A = np.zeros((order + 1, n))
     s = np.zeros(order + 1)
     Q = np.zeros((order + 1, n + 1))
     A[1], s[0] = c, sc
-    _, P1 = jet.store(1, jet.convolution(1), (B @ c).reshape(3, M))
+    jet.rest(1)
+    _, P1 = jet.commit(1, (B @ c).reshape(3, M))
     Q[1] = KB(P1.ravel())
     for k in range(2, order + 1):
-        conv = jet.convolution(k)
-        sol = KB((TP @ conv).ravel())
+        P0, P1 = jet.rest(k)
+        sol = KB((P0 + sc * P1).ravel())
         if k > 2:
             sol += s[1:k - 1] @ Q[k - 1:1:-1]
         A[k], s[k - 1] = sol[:n], sol[n]
-        _, P1 = jet.store(k, conv, (B @ A[k]).reshape(3, M))
+        _, P1 = jet.commit(k, (B @ A[k]).reshape(3, M))
         Q[k] = KB(P1.ravel())
     return BranchSeries(s[:order].copy(), A, order, d, null_res)
 
