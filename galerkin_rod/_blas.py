@@ -3,11 +3,12 @@
 The Newton, tangent and eigenvalue problems of this library are small (tens
 to a few hundred unknowns).  Multithreaded OpenBLAS gains nothing on them and
 loses badly when the cores are shared: the canonical branch
-``GalerkinRod(CANONICAL, 24).branch()`` ran 1.4 times faster on one BLAS
-thread on an otherwise idle 2-core machine (0.11 s against 0.16 s) and 3-8
-times faster while other processes ran (best of 3, side by side in one
-process, ``benchmarks/bench_blas_threads.py``); single 129 x 129 solves took
-up to 8.7 ms instead of 0.11 ms under load.  That measured benefit
+``GalerkinRod(CANONICAL, 24).branch()`` ran 3-8 times faster on one BLAS
+thread while other processes ran, and single 129 x 129 solves took up to
+8.7 ms instead of 0.11 ms under load (best of 3, side by side in one process,
+``benchmarks/bench_blas_threads.py``); on an idle machine the difference
+ranges from 1.4 x (0.11 s against 0.16 s) to nothing (0.12 s both ways, the
+latest run).  That measured benefit
 is why ``threadpoolctl`` is a core dependency; without it the decorator is a
 no-op.
 """
