@@ -599,27 +599,6 @@ class GradientJet:
             return np.zeros((plan.L.size, self.n_points))
         return np.einsum("jcm,jcm->cm", self._YL[1:k], self._YR[k - 1:0:-1])
 
-    def output_maps(self):
-        """``(T0, T1)``: ``P0_k = T0 @ conv_k + ...`` and ``P1_k = T1 @ conv_k + ...``.
-
-        The parts of :meth:`rest` linear in the convolutions, for callers that
-        fold them into their own matrices (:func:`galerkin_rod.series.branch_series`).
-        """
-        plan, n = self._plan, self._plan.n_nodes
-        return plan.Tconv[n:n + 3], plan.Tconv[n + 3:]
-
-    def convolution(self, k):
-        """The Cauchy sums ``conv_k`` (shape ``(n_conv, M)``) of order ``k``; see :meth:`store`."""
-        if k != self.committed + 1 or k > self.order:
-            raise ValueError(f"k = {k} is outside the allowed range: the next order is "
-                             f"{self.committed + 1} (at most order = {self.order})")
-        return self._conv(k)
-
-    def store(self, k, conv, zk):
-        """Commit order ``k`` from its :meth:`convolution` and ``z_k``; returns ``(P0_k, P1_k)``."""
-        self._pending = (k, self._plan.Tconv @ conv)
-        return self.commit(k, zk)
-
     def rest(self, k):
         """``(P0_k, P1_k)`` at order ``k`` with ``z_k = 0`` (orders < k committed).
 

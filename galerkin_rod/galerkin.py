@@ -873,7 +873,7 @@ class GalerkinRod:
             (:meth:`series`), all amplitudes in one batch, marching only
             beyond the reach of the series
             (:func:`galerkin_rod.series.series_equilibria`; keywords
-            ``order``, ``tol``, ``max_iter``, ``polish_steps``).
+            ``order``, ``tol``, ``max_iter``, ``polish_steps``, ``step``).
             ``"march"``: one amplitude march from the pitchfork
             (:func:`galerkin_rod.equilibrium.march_equilibria`; keywords
             ``step``, ``tol``, ``max_iter``).  Both return converged

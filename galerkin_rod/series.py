@@ -46,9 +46,10 @@ from .params import check_scalar
 
 __all__ = ["BranchSeries", "branch_series", "series_equilibria", "DEFAULT_ORDER", "REACH_DELTA"]
 
-#: Default order of :func:`branch_series` (see ``docs/branch.md``: at the
-#: canonical parameters the series predicts sigma to better than 1e-7 at
-#: eta <= 0.08 for every n_modes, and Newton corrects the rest).
+#: Default order of :func:`branch_series`.  At the canonical parameters it
+#: predicts sigma to 1.1e-10 at eta = 0.05, 2.7e-7 at 0.08 and 1.5e-5 at 0.10
+#: for n_modes = 8..24, and reaches eta = 0.104 (``validity(1e-4)``); Newton
+#: corrects the rest in 0-3 steps (validation/branch_series.py, docs/branch.md).
 DEFAULT_ORDER = 16
 #: :func:`series_equilibria` corrects series predictions only for ``|eta|`` within
 #: ``BranchSeries.validity(REACH_DELTA)`` and marches beyond.
@@ -204,7 +205,7 @@ def branch_series(d, order=DEFAULT_ORDER):
 
 
 def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, polish_steps=1,
-                      series=None, reach_delta=REACH_DELTA):
+                      series=None, reach_delta=REACH_DELTA, step=0.03):
     """Equilibria at amplitudes ``etas``: series predictor, Newton corrector.
 
     The branch series (:func:`branch_series`) predicts ``a(eta)``,
@@ -216,8 +217,9 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
     predicted state is rejected (the prediction was not close to the
     branch).  Amplitudes beyond the reach, or whose correction failed, are
     marched (:func:`galerkin_rod.equilibrium.march_equilibria`) from the
-    last two converged ones, so the result is always the set of converged
-    equilibria the march would give.
+    last two converged ones (in steps at most twice their spacing), and if
+    that fails by the plain march through all of ``etas``, so this route
+    fails only where the march fails.
 
     Parameters
     ----------
@@ -235,6 +237,9 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
         Reuse a computed series.
     reach_delta : float
         Relative size of the last series term that bounds the reach.
+    step : float
+        Largest amplitude step of the march beyond the reach (as in
+        :func:`galerkin_rod.equilibrium.march_equilibria`).
 
     Returns
     -------
@@ -248,11 +253,12 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
         If the march fails at some amplitude.
     """
     from .continuation import newton_equilibria
-    from .equilibrium import Equilibrium, check_etas, march_equilibria
+    from .equilibrium import Equilibrium, EquilibriumError, check_etas, march_equilibria
 
     etas = check_etas(etas)
     max_iter = int(check_scalar("max_iter", max_iter, lo=1))
     polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
+    step = check_scalar("step", step, lo=0.0, lo_open=True)
     ser = branch_series(d, order) if series is None else series
     reach = ser.validity(reach_delta)
     inside = np.abs(etas) <= reach
@@ -280,7 +286,15 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
         first = etas[missing[0]]
         hist = [(q.eta, q.a, q.sigma) for q in sorted(found.values(), key=lambda q: abs(q.eta))
                 if abs(q.eta) < abs(first)][-2:]
-        for i, q in zip(missing, march_equilibria(d, etas[missing], tol=tol, max_iter=max_iter,
-                                                  history=hist)):
+        # march on from the converged ones in steps no longer than twice their spacing; if that
+        # fails, the plain march from the pitchfork (so this is never less robust than it)
+        near = step if len(hist) < 2 else min(step, 2.0 * abs(hist[1][0] - hist[0][0]))
+        try:
+            marched = march_equilibria(d, etas[missing], step=near, tol=tol, max_iter=max_iter,
+                                       history=hist)
+        except EquilibriumError:          # the plain march through all requested amplitudes
+            full = march_equilibria(d, etas, step=step, tol=tol, max_iter=max_iter)
+            marched = [full[i] for i in missing]
+        for i, q in zip(missing, marched):
             out[i] = q
     return out

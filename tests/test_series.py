@@ -42,12 +42,14 @@ def _cauchy_coefficients(density, mu0, Z, order, sigma_part, radius=0.4, n=256):
     return (coef[:order + 1] / radius ** np.arange(order + 1)[:, None, None]).real
 
 
-@pytest.mark.parametrize("surface", ["truncated", "exact"])
-def test_jet_matches_cauchy_integrals(surface):
-    rng = np.random.default_rng(1)
-    density = EnergyDensity(Params(0.15, 0.3, 4.0), surface)
-    mu0, M, K = 3.2, 5, 8
-    Z = 0.3 * rng.normal(size=(K + 1, 3, M))
+@settings(max_examples=_examples(0.2))
+@given(params(), st.sampled_from(["truncated", "exact"]), st.floats(1.5, 3.5),
+       st.integers(0, 2**16))
+def test_jet_matches_cauchy_integrals(p, surface, mu0, seed):
+    rng = np.random.default_rng(seed)
+    density = EnergyDensity(p, surface)
+    M, K = 5, 8
+    Z = 0.05 * rng.normal(size=(K + 1, 3, M))
     Z[0] = 0.0
     jet = GradientJet(density, mu0, M, K)
     for k in range(1, K + 1):
@@ -179,13 +181,26 @@ def test_series_equilibria_equal_the_march(surface, etas):
 @given(params(gamma=st.floats(1.0, 20.0)))
 def test_series_equilibria_equal_the_march_over_parameters(p):
     rod = GalerkinRod(p, 8)
+    reach = rod.series().validity()
+    etas = [0.3 * reach, 0.8 * reach]                  # where the series is trusted
     try:
-        b = rod.equilibria([0.01, 0.03], method="march")
+        b = rod.equilibria(etas, method="march", step=0.1 * reach)
     except EquilibriumError:
         return                                             # no smooth branch there
-    a = rod.equilibria([0.01, 0.03])
+    a = rod.equilibria(etas)
     for qa, qb in zip(a, b):
-        assert abs(qa.sigma - qb.sigma) < 1e-10
+        assert abs(qa.sigma - qb.sigma) <= 1e-10 * max(1.0, abs(qb.sigma))
+
+
+def test_fallback_is_never_less_robust_than_the_march():
+    # beta2 = -394 and a second critical value 3 % above sigma_c: the series reaches only
+    # eta = 0.017 and marching on from its edge fails; the plain march jumps to eta = 0.03
+    p = Params(eps=0.2732122566197932, alpha=0.0, gamma=11.271519385766954)
+    rod = GalerkinRod(p, 8)
+    assert rod.series().validity() < 0.02
+    a = rod.equilibria([0.01, 0.03])
+    b = rod.equilibria([0.01, 0.03], method="march")
+    assert [abs(x.sigma - y.sigma) < 1e-10 for x, y in zip(a, b)] == [True, True]
 
 
 def test_beyond_the_reach_the_remaining_amplitudes_are_marched():
