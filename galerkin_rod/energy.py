@@ -99,10 +99,10 @@ class _PolySet:
     (:func:`_union_template`) and shared by every density.
     """
 
-    __slots__ = ("exps", "C", "_E", "_krange")
+    __slots__ = ("exps", "C", "_E", "_krange", "indices")
 
     def __init__(self, exps, C):
-        self.exps, self.C = exps, C
+        self.exps, self.C, self.indices = exps, C, None
         self._E = np.array(exps, dtype=np.int64).reshape(-1, 3)
         k = self._E[:, 0]
         self._krange = (min(0, int(k.min(initial=0))), max(0, int(k.max(initial=0))))
@@ -111,6 +111,7 @@ class _PolySet:
         """The same monomials with another coefficient matrix (no recomputation)."""
         out = _PolySet.__new__(_PolySet)
         out.exps, out.C, out._E, out._krange = self.exps, C, self._E, self._krange
+        out.indices = None
         return out
 
     def monomials(self, mu, p, q):
@@ -336,18 +337,29 @@ class EnergyDensity:
         Hessian, which are affine in sigma too); each array has shape
         ``(len(indices),) + shape``.
         """
-        indices = tuple(tuple(sorted(ix)) for ix in indices)
+        try:
+            raw = indices
+            both = self._cache.get(("union", raw)) if self.surface == "truncated" else None
+        except TypeError:                 # unhashable (lists): use the tuple form
+            raw = tuple(tuple(ix) for ix in indices)
+            both = self._cache.get(("union", raw)) if self.surface == "truncated" else None
+        indices = tuple(tuple(sorted(ix)) for ix in indices) if both is None else both.indices
         n = len(indices)
-        shape = np.broadcast(np.asarray(mu), np.asarray(p), np.asarray(q)).shape
+        if isinstance(mu, np.ndarray) and mu.shape == np.shape(p) == np.shape(q):
+            shape = mu.shape
+        else:
+            shape = np.broadcast(np.asarray(mu), np.asarray(p), np.asarray(q)).shape
         if self.surface == "truncated":
-            key = ("union", indices)
-            both = self._cache.get(key)
+            if both is None:
+                both = self._cache.get(("union", indices))
             if both is None:
                 e0, e1, coeffs = self._terms
                 struct, rows, cols, base, fac = _union_template(e0, e1, indices)
                 C = np.zeros((2 * n, len(struct.exps)))
                 np.add.at(C, (rows, cols), fac * coeffs[base])
-                both = self._cache[key] = struct.with_coefficients(C)
+                both = self._cache[("union", indices)] = struct.with_coefficients(C)
+                both.indices = indices
+            self._cache[("union", raw)] = both
             V = (both.C @ both.monomials(mu, p, q)).reshape((2 * n,) + shape)
             return V[:n], V[n:]
         pairs = [self._exact_pair(mu, p, q, ix) for ix in indices]
