@@ -301,9 +301,12 @@ def pencil_spectrum(H0, H1, basis, n):
 def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
     """Null pair ``(sigma, v, residual)`` of ``H0 + sigma H1`` near ``candidate``, or None.
 
-    Newton on ``(H0 + sigma H1) v = 0``, ``v[0] = 1``; accepted only if the
-    relative null residual is below 1e-12 and ``H0 + sigma (1 - shrink) H1``
-    has a Cholesky factorisation (no smaller positive critical value).
+    Newton on ``(H0 + sigma H1) v = 0``, ``v[0] = 1``, continued while the
+    steps shrink (at least one step: the residual alone does not see an error
+    along the softest modes, and the pair feeds the Lyapunov-Schmidt
+    coefficients, which amplify it); accepted only if the relative null
+    residual is below 1e-12 and ``H0 + sigma (1 - shrink) H1`` has a Cholesky
+    factorisation (no smaller positive critical value).
     """
     if candidate is None:
         return None
@@ -312,18 +315,24 @@ def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
     J = np.zeros((n + 1, n + 1))
     J[n, 0] = 1.0
     scale = np.linalg.norm(H0)
-    for _ in range(max_steps + 1):
+    last = np.inf
+    for _ in range(max_steps):
         H = H0 + sigma * H1
         r = H @ v
-        res = float(np.linalg.norm(r) / (scale * np.linalg.norm(v)))
-        if res <= 1e-12 or not np.isfinite(res):
-            break
         J[:n, :n], J[:n, n] = H, H1 @ v
         try:
             step = np.linalg.solve(J, np.append(r, 0.0))
         except np.linalg.LinAlgError:
             return None
-        v, sigma = v - step[:n], sigma - step[n]
+        size = float(np.abs(step).max())
+        if not np.isfinite(size):
+            return None
+        if size >= 0.5 * last:                  # no longer converging: rounding reached
+            break
+        v, sigma, last = v - step[:n], sigma - step[n], size
+        if size <= 1e-15 * max(1.0, float(np.abs(v).max())):
+            break
+    res = float(np.linalg.norm((H0 + sigma * H1) @ v) / (scale * np.linalg.norm(v)))
     if not (res <= 1e-12 and sigma > 0.0):
         return None
     try:
