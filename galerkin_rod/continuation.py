@@ -485,10 +485,12 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
 
     The residuals of all targets still iterating are evaluated as one batch
     (``d.gradient_batch``: one grid evaluation), their bordered Jacobians
-    likewise (``d.hessian_batch``, ``d.gradient_sigma_batch``).  Each
-    target's Jacobian is LU-factorised and *reused* (a chord step) while its
-    residual at least halves; a slower or rejected chord step refreshes it,
-    and a rejected step with a fresh Jacobian is halved (up to 5 times).
+    likewise (``d.hessian_batch``, ``d.gradient_sigma_batch``), only for the
+    targets that need one.  Each target's Jacobian is kept and *reused* (a
+    chord step; small systems are solved as one stack, larger ones from LU
+    factors) while its residual at least halves; a slower or rejected chord
+    step refreshes it, and a rejected step with a fresh Jacobian is halved
+    (up to 5 times).
     After reaching ``tol`` a target takes up to ``polish_steps`` extra
     steps, kept while they halve the residual, unless its residual is already
     1000 times below ``tol`` (then, as for an initial guess that good, it is
@@ -546,7 +548,14 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
 
     batched = n < _BATCHED_BELOW
     iters = np.zeros(T, dtype=int)
-    reason = [""] * T
+    reason, status = [""] * T, ["max_iter"] * T
+
+    def fail(targets, why, kind):
+        for t in targets:
+            if polish[t] < 0:                    # a polishing target keeps its converged state
+                reason[t], status[t] = why, kind
+            active[t] = False
+
     try:
         R = residual(np.arange(T), Z)
     except _EVAL_ERRORS as exc:
@@ -563,9 +572,8 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
         polish[active & (polish < 0) & (res <= tol)] = 0
         active &= ~((polish >= polish_steps) | (res <= final))
         for t in np.flatnonzero(active & (polish < 0) & ((iters >= max_iter) | ~np.isfinite(res))):
-            reason[t] = (f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > tol "
-                         f"{tol:.1e})")
-            active[t] = False
+            fail([t], f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > tol "
+                      f"{tol:.1e})", "max_iter" if np.isfinite(res[t]) else "nan")
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
@@ -573,11 +581,8 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
         if need.size:
             try:
                 f = factorise(need)
-            except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
-                for t in need:
-                    if polish[t] < 0:
-                        reason[t] = f"the Jacobian could not be formed or factorised ({exc})"
-                    active[t] = False
+            except (np.linalg.LinAlgError,) + _EVAL_ERRORS as exc:
+                fail(need, f"the Jacobian could not be formed or factorised ({exc})", "singular")
                 continue
             if batched:
                 jac[need] = f
@@ -589,10 +594,7 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
             try:
                 steps = np.linalg.solve(jac[idx], R[idx][:, :, None])[:, :, 0]
             except np.linalg.LinAlgError as exc:
-                for t in idx:
-                    if polish[t] < 0:
-                        reason[t] = f"the Jacobian could not be formed or factorised ({exc})"
-                    active[t] = False
+                fail(idx, f"the Jacobian could not be factorised ({exc})", "singular")
                 continue
         else:
             steps = np.array([scipy.linalg.lu_solve(jac[t], R[t], check_finite=False) for t in idx])
@@ -606,9 +608,7 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
                 continue
             half[idx] *= 0.5
             if np.all(half[idx] < 0.5 ** 5):
-                for t in idx:
-                    reason[t] = reason[t] or _domain_reason(exc, int(iters[t]))
-                    active[t] = False
+                fail(idx, _domain_reason(exc, int(iters[idx].max())), "domain")
             continue
         rt = np.max(np.abs(Rt), axis=1)
         old, pol = res[idx], polish[idx] >= 0
@@ -625,9 +625,8 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
         has_jac[rejected[~fresh[rejected]]] = False          # rejected chord step: refresh
         halve = rejected[fresh[rejected]]                    # rejected Newton step: halve it
         half[halve] *= 0.5
-        for t in halve[half[halve] < 0.5 ** 5]:
-            reason[t] = "no decrease of the residual after 5 step halvings"
-            active[t] = False
+        fail(halve[half[halve] < 0.5 ** 5], "no decrease of the residual after 5 step halvings",
+             "max_iter")
     out = []
     for t in range(T):
         it = int(iters[t])
@@ -636,9 +635,8 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
                                     f"converged in {it} iterations (residual {res[t]:.2e})", it,
                                     float(res[t]), Z[t, :n].copy(), float(Z[t, n]), float(etas[t])))
         else:
-            status = ("nan" if not math.isfinite(res[t]) else "domain" if "evaluated" in reason[t]
-                      else "singular" if "Jacobian" in reason[t] else "max_iter")
-            out.append(NewtonResult(False, status, reason[t] or "not converged", it, float(res[t])))
+            out.append(NewtonResult(False, status[t], reason[t] or "not converged", it,
+                                    float(res[t])))
     return out
 
 

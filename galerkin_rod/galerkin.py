@@ -224,11 +224,14 @@ def straight_pencil(density, mu0, basis):
         quadrature: the straight-state derivatives of w are constants.
     """
     ops = _DenseOperators(basis)
-    z = np.zeros(ops.M)
-    mu = z + mu0
-    d0 = np.array([density.partial(mu, z, z, 0.0, ij) for ij in _PAIRS])
-    d1 = np.array([density.partial(mu, z, z, 0.0, ij, sigma_part=True) for ij in _PAIRS])
-    return ops.bilinear(d0), ops.bilinear(d1)
+    d0, d1 = _straight_partials(density, mu0)
+    ones = np.ones(ops.M)
+    return ops.bilinear(d0[:, None] * ones), ops.bilinear(d1[:, None] * ones)
+
+
+def _straight_partials(density, mu0):
+    """Second partials of w0 and w_sigma at the straight state (constants), ``_PAIRS`` order."""
+    return density.partials_affine(mu0, 0.0, 0.0, _PAIRS)
 
 
 def _block_gram(basis):
@@ -680,7 +683,7 @@ class GalerkinRod:
     def _straight_hessians(self):
         """``(H0, H1)``: at the straight state the partials of w are constants, so the
         Hessian is ``sum_ij d_ij G_ij`` with the basis tables ``G_ij = B_i^T W B_j``."""
-        P0, P1 = self.density.partials_affine(self.mu0, 0.0, 0.0, _PAIRS)
+        P0, P1 = _straight_partials(self.density, self.mu0)
         G = self._pair_grams
         return np.tensordot(P0, G, 1), np.tensordot(P1, G, 1)
 

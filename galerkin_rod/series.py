@@ -181,7 +181,9 @@ def branch_series(d, order=DEFAULT_ORDER):
     BtW = B.T * np.tile(-w, 3)            # minus the load: -B^T W
     if n <= 48:                           # fold the load into the solve (one product per use)
         KBm = Kinv @ BtW
-        KB = KBm.__matmul__
+
+        def KB(v):
+            return KBm @ v
     else:                                 # large bases: two cheaper products
         def KB(v):
             return Kinv @ (BtW @ v)
