@@ -19,7 +19,7 @@ import numpy as np
 from .continuation import newton_equilibrium
 from .params import check_array, check_scalar
 
-__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria", "check_etas"]
+__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria", "check_eta", "check_etas"]
 
 
 class EquilibriumError(RuntimeError):
@@ -113,11 +113,16 @@ def solve_equilibrium(d, eta, *, step=0.03, tol=1e-10, max_iter=25):
         branch); its ``status``, ``reason`` and ``eta`` say where and why.
         No unconverged state is ever returned.
     """
+    return march_equilibria(d, [check_eta(eta)], step=step, tol=tol, max_iter=max_iter)[0]
+
+
+def check_eta(eta):
+    """``eta`` as a float; ValueError for eta = 0 (the straight state, every sigma)."""
     eta = check_scalar("eta", eta)
     if eta == 0.0:
         raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight state "
                          "(a = 0) at every sigma; give eta != 0")
-    return march_equilibria(d, [eta], step=step, tol=tol, max_iter=max_iter)[0]
+    return eta
 
 
 def check_etas(etas):

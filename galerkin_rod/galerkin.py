@@ -75,10 +75,13 @@ FFT_CROSSOVER_N = 48
 BATCH_FFT_WORK = 96
 
 
+TRANSFORMS = ("auto", "dense", "fft")
+
+
 def _batch_fft(n_modes, T):
     """Whether :meth:`GalerkinRod.hessian_batch` takes the FFT route for T states."""
     return n_modes >= 8 and n_modes * T >= BATCH_FFT_WORK
-TRANSFORMS = ("auto", "dense", "fft")
+
 
 # slots of w: 0 = mu, 1 = p = mu', 2 = q = theta'
 _PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
@@ -164,6 +167,24 @@ class _DenseOperators:
         H[:, n:, :n] = np.swapaxes(top[:, :, n:], 1, 2)
         H[:, n:, n:] = D.T @ (d[:, 5] * D)
         return H
+
+
+def _fft_hessians(basis, C, S):
+    """Hessians from the moments ``C``, ``S`` (shape ``(..., 6, M//2 + 1)``, rows as _PAIRS).
+
+    The Toeplitz-plus-Hankel route of the ``"fft"`` transform; leading axes
+    are batch axes (one state or a batch of states).
+    """
+    n = basis.dim
+    vv = basis.weighted_gram(C[..., 0, :], S[..., 0, :], 0, 0)
+    vd = basis.weighted_gram(C[..., [1, 3], :], S[..., [1, 3], :], 0, 1)
+    dd = basis.weighted_gram(C[..., [2, 4, 5], :], S[..., [2, 4, 5], :], 1, 1)
+    H = np.empty(C.shape[:-2] + (2 * n, 2 * n))
+    H[..., :n, :n] = vv + vd[..., 0, :, :] + np.swapaxes(vd[..., 0, :, :], -1, -2) + dd[..., 0, :, :]
+    H[..., :n, n:] = vd[..., 1, :, :] + dd[..., 1, :, :]
+    H[..., n:, :n] = np.swapaxes(H[..., :n, n:], -1, -2)
+    H[..., n:, n:] = dd[..., 2, :, :]
+    return H
 
 
 def _check_sigma(sigma):
@@ -504,17 +525,7 @@ class GalerkinRod:
     def _bilinear(self, d):
         if self.transform == "dense":
             return self._ops.bilinear(d)
-        b, n = self.basis, self.basis.dim
-        C, S = b.quad_coefficients(d)      # rows ordered as _PAIRS: 00 01 11 02 12 22
-        vv = b.weighted_gram(C[0], S[0], 0, 0)
-        vd = b.weighted_gram(C[[1, 3]], S[[1, 3]], 0, 1)
-        dd = b.weighted_gram(C[[2, 4, 5]], S[[2, 4, 5]], 1, 1)
-        H = np.empty((2 * n, 2 * n))
-        H[:n, :n] = vv + vd[0] + vd[0].T + dd[0]
-        H[:n, n:] = vd[1] + dd[1]
-        H[n:, :n] = H[:n, n:].T
-        H[n:, n:] = dd[2]
-        return H
+        return _fft_hessians(self.basis, *self.basis.quad_coefficients(d))
 
     def gradient(self, a, sigma, sigma_part=False):
         """``dE/da`` (length ``4 N``): ``sum_i B_i^T W dw_i``.
@@ -589,19 +600,9 @@ class GalerkinRod:
         d = P0[3:] + np.asarray(sigmas, dtype=float) * P1[3:]
         if not _batch_fft(self.n_modes, d.shape[2]):
             return self._ops.bilinear_batch(d)
-        b, n = self.basis, self.basis.dim
         _, M, T = d.shape
-        C, S = b.quad_coefficients(np.moveaxis(d, 2, 0).reshape(6 * T, M))
-        C, S = C.reshape(T, 6, -1), S.reshape(T, 6, -1)     # rows ordered as _PAIRS
-        vv = b.weighted_gram(C[:, 0], S[:, 0], 0, 0)
-        vd = b.weighted_gram(C[:, [1, 3]], S[:, [1, 3]], 0, 1)
-        dd = b.weighted_gram(C[:, [2, 4, 5]], S[:, [2, 4, 5]], 1, 1)
-        H = np.empty((T, 2 * n, 2 * n))
-        H[:, :n, :n] = vv + vd[:, 0] + np.swapaxes(vd[:, 0], 1, 2) + dd[:, 0]
-        H[:, :n, n:] = vd[:, 1] + dd[:, 1]
-        H[:, n:, :n] = np.swapaxes(H[:, :n, n:], 1, 2)
-        H[:, n:, n:] = dd[:, 2]
-        return H
+        C, S = self.basis.quad_coefficients(np.moveaxis(d, 2, 0).reshape(6 * T, M))
+        return _fft_hessians(self.basis, C.reshape(T, 6, -1), S.reshape(T, 6, -1))
 
     def hessian_sigma(self, a):
         """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""
@@ -867,11 +868,8 @@ class GalerkinRod:
         EquilibriumError
             If Newton fails (status and reason attached).
         """
-        eta = check_scalar("eta", eta)
-        if eta == 0.0:
-            raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight "
-                             "state (a = 0) at every sigma; give eta != 0")
-        return self.equilibria([eta], method=method, **kwargs)[0]
+        from .equilibrium import check_eta
+        return self.equilibria([check_eta(eta)], method=method, **kwargs)[0]
 
     @single_threaded_blas
     def equilibria(self, etas, method="series", **kwargs):
