@@ -48,6 +48,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import _kernels
 from .params import Params
 
 __all__ = ["EnergyDensity", "GradientJet", "energy_density", "SURFACES", "SLOTS"]
@@ -99,53 +100,34 @@ class _PolySet:
     (:func:`_union_template`) and shared by every density.
     """
 
-    __slots__ = ("exps", "C", "_E", "_krange", "indices")
+    __slots__ = ("exps", "C", "_E", "_krange", "_pqmax", "indices", "_split")
 
     def __init__(self, exps, C):
-        self.exps, self.C, self.indices = exps, C, None
+        self.exps, self.C, self.indices, self._split = exps, C, None, None
         self._E = np.array(exps, dtype=np.int64).reshape(-1, 3)
         k = self._E[:, 0]
         self._krange = (min(0, int(k.min(initial=0))), max(0, int(k.max(initial=0))))
+        self._pqmax = (int(self._E[:, 1].max(initial=0)), int(self._E[:, 2].max(initial=0)))
 
     def with_coefficients(self, C):
         """The same monomials with another coefficient matrix (no recomputation)."""
         out = _PolySet.__new__(_PolySet)
-        out.exps, out.C, out._E, out._krange = self.exps, C, self._E, self._krange
-        out.indices = None
+        out.exps, out.C, out._E, out._krange, out._pqmax = (self.exps, C, self._E, self._krange,
+                                                             self._pqmax)
+        out.indices = out._split = None
         return out
 
     def monomials(self, mu, p, q):
         """Matrix of the union monomials, shape ``(n_monomials, size)``.
 
         Power tables of mu (by repeated multiplication), p and q are built
-        once and the monomials gathered from them in three vectorised steps.
+        once and the monomials gathered from them (:func:`galerkin_rod._kernels.monomials`).
         """
         if not (isinstance(mu, np.ndarray) and isinstance(p, np.ndarray) and isinstance(q, np.ndarray)
                 and mu.shape == p.shape == q.shape and mu.dtype == p.dtype == q.dtype == float):
             mu, p, q = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(mu, p, q))
-        mu, p, q = mu.ravel(), p.ravel(), q.ravel()
-        E = self._E
-        kmin, kmax = self._krange
-        table = np.empty((kmax - kmin + 1, mu.size))
-        table[-kmin] = 1.0
-        if kmax > 0:
-            table[1 - kmin] = mu
-            for k in range(2, kmax + 1):
-                np.multiply(table[k - 1 - kmin], mu, out=table[k - kmin])
-        if kmin < 0:
-            np.divide(1.0, mu, out=table[-1 - kmin])
-            for k in range(-2, kmin - 1, -1):
-                np.multiply(table[k + 1 - kmin], table[-1 - kmin], out=table[k - kmin])
-        B = table[E[:, 0] - kmin]
-        for slot, v in ((1, p), (2, q)):
-            imax = int(E[:, slot].max(initial=0))
-            if imax:
-                pw = np.empty((imax + 1, mu.size))
-                pw[0] = 1.0
-                for i in range(1, imax + 1):
-                    pw[i] = pw[i - 1] * v
-                B *= pw[E[:, slot]]
-        return B
+        return _kernels.monomials(self._E, *self._krange, *self._pqmax,
+                                  mu.ravel(), p.ravel(), q.ravel())
 
 
 def _bulk_terms(params):
@@ -329,6 +311,38 @@ class EnergyDensity:
         sm = self._sqrt_partial("_Qm", mu, p, q, index)
         return self._dpoly("_w0", index)(mu, p, q) + 0.5 * g * (sp + sm), 0.5 * g * (sp - sm)
 
+    def affine_polyset(self, indices):
+        """Truncated surface: the monomials and coefficients of the partials ``indices``.
+
+        Returns a ``_PolySet`` whose ``C @ monomials(mu, p, q)`` stacks the
+        partials of ``w0`` (first ``len(indices)`` rows) over those of
+        ``w_sigma``; cached per density (also under the caller's spelling of
+        ``indices``).  The structure comes from a parameter-independent
+        template (:func:`_union_template`).
+        """
+        if self.surface != "truncated":
+            raise ValueError(f"surface = {self.surface!r}: only the truncated surface is a "
+                             "polynomial (use partials_affine)")
+        try:
+            raw = indices
+            both = self._cache.get(("union", raw))
+        except TypeError:                 # unhashable (lists): use the tuple form
+            raw = tuple(tuple(ix) for ix in indices)
+            both = self._cache.get(("union", raw))
+        if both is None:
+            indices = tuple(tuple(sorted(ix)) for ix in indices)
+            both = self._cache.get(("union", indices))
+            if both is None:
+                n = len(indices)
+                e0, e1, coeffs = self._terms
+                struct, rows, cols, base, fac = _union_template(e0, e1, indices)
+                C = np.zeros((2 * n, len(struct.exps)))
+                np.add.at(C, (rows, cols), fac * coeffs[base])
+                both = self._cache[("union", indices)] = struct.with_coefficients(C)
+                both.indices = indices
+            self._cache[("union", raw)] = both
+        return both
+
     def partials_affine(self, mu, p, q, indices):
         """``(P0, P1)`` with ``partials(..., sigma, indices) = P0 + sigma * P1``.
 
@@ -337,31 +351,17 @@ class EnergyDensity:
         Hessian, which are affine in sigma too); each array has shape
         ``(len(indices),) + shape``.
         """
-        try:
-            raw = indices
-            both = self._cache.get(("union", raw)) if self.surface == "truncated" else None
-        except TypeError:                 # unhashable (lists): use the tuple form
-            raw = tuple(tuple(ix) for ix in indices)
-            both = self._cache.get(("union", raw)) if self.surface == "truncated" else None
-        indices = tuple(tuple(sorted(ix)) for ix in indices) if both is None else both.indices
-        n = len(indices)
         if isinstance(mu, np.ndarray) and mu.shape == np.shape(p) == np.shape(q):
             shape = mu.shape
         else:
             shape = np.broadcast(np.asarray(mu), np.asarray(p), np.asarray(q)).shape
         if self.surface == "truncated":
-            if both is None:
-                both = self._cache.get(("union", indices))
-            if both is None:
-                e0, e1, coeffs = self._terms
-                struct, rows, cols, base, fac = _union_template(e0, e1, indices)
-                C = np.zeros((2 * n, len(struct.exps)))
-                np.add.at(C, (rows, cols), fac * coeffs[base])
-                both = self._cache[("union", indices)] = struct.with_coefficients(C)
-                both.indices = indices
-            self._cache[("union", raw)] = both
+            both = self.affine_polyset(indices)
+            n = len(both.indices)
             V = (both.C @ both.monomials(mu, p, q)).reshape((2 * n,) + shape)
             return V[:n], V[n:]
+        indices = tuple(tuple(sorted(ix)) for ix in indices)
+        n = len(indices)
         pairs = [self._exact_pair(mu, p, q, ix) for ix in indices]
         P0 = np.array([w0 for w0, _ in pairs]).reshape((n,) + shape)
         P1 = np.array([w1 for _, w1 in pairs]).reshape((n,) + shape)
@@ -606,10 +606,7 @@ class GradientJet:
         return self._Y[:, n + 3:]
 
     def _conv(self, k):
-        plan = self._plan
-        if k < 2 or plan.L.size == 0:
-            return np.zeros((plan.L.size, self.n_points))
-        return np.einsum("jcm,jcm->cm", self._YL[1:k], self._YR[k - 1:0:-1])
+        return _kernels.jet_conv(self._YL, self._YR, k)
 
     def rest(self, k):
         """``(P0_k, P1_k)`` at order ``k`` with ``z_k = 0`` (orders < k committed).
@@ -634,11 +631,8 @@ class GradientJet:
         if self._pending is None or self._pending[0] != k:
             raise ValueError(f"k = {k}: call rest({k}) before commit({k})")
         plan = self._plan
-        y = self._Y[k]
-        np.matmul(plan.G, np.asarray(zk, dtype=float), out=y)
-        y += self._pending[1]
-        self._YL[k] = y[plan.L]
-        self._YR[k] = y[plan.R]
+        y = _kernels.jet_commit(self._Y, self._YL, self._YR, plan.G, plan.L, plan.R, k,
+                                np.asarray(zk, dtype=float), self._pending[1])
         self.committed = k
         self._pending = None
         n = plan.n_nodes

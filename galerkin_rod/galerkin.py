@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from . import _kernels
 from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
@@ -77,6 +78,34 @@ BATCH_FFT_WORK = 96
 
 TRANSFORMS = ("auto", "dense", "fft")
 
+#: ``compiled="auto"`` uses the compiled Newton kernel for ``n_modes <=
+#: COMPILED_NEWTON_MAX_N`` (it assembles one dense Hessian per target, O(N^2 M);
+#: beyond it the interpreted batch with FFT moments wins: measured by
+#: benchmarks/bench_compiled.py).
+COMPILED_NEWTON_MAX_N = 16
+
+#: NewtonResult status and reason of the compiled kernel's failure codes
+_COMPILED_FAILURES = {
+    _kernels.MAX_ITER: ("max_iter", "no convergence in {it} iterations (residual {res:.2e} > "
+                                    "tol {tol:.1e})"),
+    _kernels.NAN: ("nan", "non-finite residual or Jacobian after {it} iterations"),
+    _kernels.DOMAIN: ("domain", "the iterate left the admissible set mu > 0 (or gave "
+                                "non-finite fields) after {it} iterations, also with the step "
+                                "halved 5 times"),
+    _kernels.HALVINGS: ("max_iter", "no decrease of the residual after 5 step halvings"),
+}
+
+
+def _split_rows(poly):
+    """``(C1, C2)``: the first-partial and the pair rows of an ``affine_polyset(_FIRST + _PAIRS)``
+    (w0 rows, then w_sigma rows), contiguous, cached on the polyset."""
+    split = poly._split
+    if split is None:
+        C = poly.C
+        split = poly._split = (np.ascontiguousarray(C[[0, 1, 2, 9, 10, 11]]),
+                               np.ascontiguousarray(C[[3, 4, 5, 6, 7, 8, 12, 13, 14, 15, 16, 17]]))
+    return split
+
 
 def _batch_fft(n_modes, T):
     """Whether :meth:`GalerkinRod.hessian_batch` takes the FFT route for T states."""
@@ -116,6 +145,8 @@ class _DenseOperators:
         B[0, :, :n], B[1, :, :n], B[2, :, n:] = self.V, self.D, self.D
         self.B = B.reshape(3 * M, 2 * n)
         self._Y = np.concatenate([self.V, self.D], axis=0)
+        self.Yt, self.Dt = np.ascontiguousarray(self._Y.T), np.ascontiguousarray(self.D.T)
+        self.Bt = np.ascontiguousarray(self.B.T)
 
     def fields(self, a):
         """``(xi, xi', theta')`` at the nodes, shape ``(3, M)``."""
@@ -127,18 +158,8 @@ class _DenseOperators:
 
     def bilinear(self, d):
         """``sum_ij B_i^T W diag(d_ij) B_j`` from the six unique ``d`` rows
-        ordered as ``_PAIRS`` (shape ``(6, M)``)."""
-        d = d * self.w
-        V, D, n = self.V, self.D, self.n
-        d00, d01, d11, d02, d12, d22 = (r[:, None] for r in d)
-        left = np.concatenate([np.concatenate([d00 * V + d01 * D, d02 * D], axis=1),
-                               np.concatenate([d01 * V + d11 * D, d12 * D], axis=1)], axis=0)
-        top = self._Y.T @ left
-        H = np.empty((2 * n, 2 * n))
-        H[:n, :] = top
-        H[n:, :n] = top[:, n:].T
-        H[n:, n:] = D.T @ (d22 * D)
-        return H
+        ordered as ``_PAIRS`` (shape ``(6, M)``); :func:`galerkin_rod._kernels.bilinear`."""
+        return _kernels.bilinear(self.V, self.D, self.Yt, self.Dt, d * self.w)
 
     # -- batches of states: a trailing axis of length T on every grid array ----------
     def fields_batch(self, A):
@@ -275,7 +296,7 @@ def _fourier_tables(n_modes, n_quad):
     gram, signs = _block_gram(basis), _symmetry_signs(basis)
     # Hessian of a uniform state: sum_r d_r pair_grams[r] for constant partials d (_PAIRS order)
     pair_grams = np.array([ops.bilinear(np.eye(6)[r][:, None] * np.ones(ops.M)) for r in range(6)])
-    for arr in (ops.w, ops.V, ops.D, ops.B, ops._Y, gram, signs, pair_grams):
+    for arr in (ops.w, ops.V, ops.D, ops.B, ops._Y, ops.Yt, ops.Dt, ops.Bt, gram, signs, pair_grams):
         arr.flags.writeable = False
     return ops, gram, signs, pair_grams
 
@@ -407,11 +428,20 @@ class GalerkinRod:
         ``n_modes >= FFT_CROSSOVER_N``.
     n_quad : int, optional
         Quadrature points (default: the smallest FFT-friendly ``M > 4 N``).
+    compiled : {"auto", True, False}
+        Whether the branch series and the batched Newton corrector of
+        :meth:`equilibria` run compiled by numba (optional extra ``fast``;
+        :mod:`galerkin_rod._compiled`).  ``"auto"`` (default): compiled
+        when numba is installed (and ``GALERKIN_ROD_JIT`` is not ``0``),
+        the Newton kernel only for the truncated surface and
+        ``n_modes <= COMPILED_NEWTON_MAX_N``; ``True`` requires numba;
+        ``False`` never compiles.  Same equilibria to rounding either way.
 
     Raises
     ------
     ValueError
-        On an invalid ``n_modes``, ``surface``, ``transform`` or ``n_quad``.
+        On an invalid ``n_modes``, ``surface``, ``transform``, ``n_quad`` or
+        ``compiled``.
 
     Notes
     -----
@@ -420,11 +450,16 @@ class GalerkinRod:
     both surface models (the surface terms agree at p = q = 0).
     """
 
-    def __init__(self, params, n_modes=None, surface="truncated", transform="auto", n_quad=None):
+    def __init__(self, params, n_modes=None, surface="truncated", transform="auto", n_quad=None,
+                 compiled="auto"):
         if not isinstance(params, Params):
             raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
         if transform not in TRANSFORMS:
             raise ValueError(f"transform = {transform!r} is not one of {TRANSFORMS}")
+        if not (compiled is True or compiled is False
+                or (isinstance(compiled, str) and compiled == "auto")):
+            raise ValueError(f"compiled = {compiled!r} is not one of ('auto', True, False)")
+        self.compiled = compiled
         self.params = params
         self.density = EnergyDensity(params, surface)
         self.surface = surface
@@ -549,6 +584,69 @@ class GalerkinRod:
     def gradient_sigma(self, a):
         """``d/dsigma`` of the gradient (E is affine in sigma)."""
         return self.gradient(a, 0.0, sigma_part=True)
+
+    # -- the compiled path -------------------------------------------------------
+    def compiled_kernels(self):
+        """The compiled kernels of :mod:`galerkin_rod._compiled`, or ``None`` (interpreted).
+
+        Raises ImportError if ``compiled=True`` and numba is missing.
+        """
+        if self.compiled is False:
+            return None
+        from . import _compiled
+        return _compiled.kernels(required=self.compiled is True)
+
+    @single_threaded_blas
+    def newton_equilibria(self, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_steps=1):
+        """Batched bordered Newton at fixed amplitudes (the corrector of :meth:`equilibria`).
+
+        :func:`galerkin_rod.continuation.newton_equilibria` (interpreted,
+        batched), or its compiled twin :func:`galerkin_rod._kernels.newton_targets`
+        for the truncated surface with ``n_modes <= COMPILED_NEWTON_MAX_N`` when
+        :meth:`compiled_kernels` is available; same rules, same results to
+        rounding (a singular Jacobian in the compiled kernel reruns the
+        interpreted one, which reports it).
+
+        Returns
+        -------
+        list of NewtonResult
+        """
+        from .continuation import NewtonResult, newton_equilibria
+        kern = self.compiled_kernels()
+        A0 = np.array(A0, dtype=float, ndmin=2)
+        if kern is None or self.surface != "truncated" or self.n_modes > COMPILED_NEWTON_MAX_N:
+            return newton_equilibria(self, A0, sigma0, etas, tol=tol, max_iter=max_iter,
+                                     polish_steps=polish_steps)
+        T, n = A0.shape
+        if n != self.size:
+            raise ValueError(f"A0 has shape {A0.shape}; expected (T, {self.size}) = (T, size)")
+        s0 = np.array(np.broadcast_to(np.asarray(sigma0, dtype=float), (T,)))
+        etas = np.array(np.broadcast_to(np.asarray(etas, dtype=float), (T,)))
+        if not (np.all(np.isfinite(A0)) and np.all(np.isfinite(s0))):
+            raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
+        max_iter = int(check_scalar("max_iter", max_iter, lo=1))
+        polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
+        poly = self.density.affine_polyset(_FIRST + _PAIRS)
+        ops = self._ops
+        try:
+            Z, res, iters, status = kern.newton_targets(
+                A0, s0, etas, float(self.mu0), ops.B, ops.Bt, ops.w, self.amplitude_vector(),
+                poly._E, *poly._krange, *poly._pqmax, *_split_rows(poly), ops.V, ops.D, ops.Yt, ops.Dt,
+                float(tol), max_iter, polish_steps)
+        except np.linalg.LinAlgError:
+            return newton_equilibria(self, A0, s0, etas, tol=tol, max_iter=max_iter,
+                                     polish_steps=polish_steps)
+        out = []
+        for t in range(T):
+            it, r = int(iters[t]), float(res[t])
+            if status[t] == _kernels.CONVERGED:
+                out.append(NewtonResult(True, "converged",
+                                        f"converged in {it} iterations (residual {r:.2e})", it, r,
+                                        Z[t, :n].copy(), float(Z[t, n]), float(etas[t])))
+            else:
+                kind, why = _COMPILED_FAILURES[int(status[t])]
+                out.append(NewtonResult(False, kind, why.format(it=it, res=r, tol=tol), it, r))
+        return out
 
     # -- batches of states (used by the batched Newton of the series predictor) -------
     def _batch_partials(self, A):

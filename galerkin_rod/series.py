@@ -18,7 +18,9 @@ linear system with the *same* matrix
 ``H_c = hessian(0, sigma_c)``, ``H_sigma = hessian_sigma(0)``, ``l`` the
 amplitude functional, and ``T_k`` the ``eta^k`` coefficient of the gradient
 computed from the orders below ``k`` (a Taylor-mode evaluation of the
-energy density, :class:`galerkin_rod.energy.GradientJet`).  The matrix is
+energy density: the jet plan of :class:`galerkin_rod.energy.GradientJet`,
+run by :func:`galerkin_rod._kernels.series_recursion`, compiled when numba
+is installed).  The matrix is
 regular because the crossing is transversal (``u_c . H_sigma u_c != 0``,
 eq. (fab)).  One factorisation therefore gives the branch to any order;
 this is the asymptotic numerical method (ANM) of Cochelin, Damil and
@@ -41,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._blas import single_threaded_blas
-from .energy import GradientJet
+from . import _kernels
 from .params import check_scalar
 
 __all__ = ["BranchSeries", "branch_series", "series_equilibria", "DEFAULT_ORDER", "REACH_DELTA"]
@@ -173,37 +175,18 @@ def branch_series(d, order=DEFAULT_ORDER):
                          "crossing at sigma_c is not transversal (eq. (fab))") from None
     null_res = float(np.linalg.norm(Hc @ c) / max(np.linalg.norm(Hc), np.finfo(float).tiny))
     B, w = d.field_matrix()               # z = (B a).reshape(3, M); load(r) = B^T (w r)
-    M = w.size
-    # (a_k, s_{k-1}) = -Kinv . load(dw_k) = KB dw_k, where
-    # dw_k = P0_k + sum_{j <= k-2} s_j P1_{k-j}: s_{k-1} P1_1 is the H_sigma u_c column of the
-    # bordered matrix and s_k P1_0 has zero load.  jet.rest(k) gives P0_k, P1_k at z_k = 0;
-    # the history enters through Q[m] = KB P1_m.
     BtW = B.T * np.tile(-w, 3)            # minus the load: -B^T W
     if n <= 48:                           # fold the load into the solve (one product per use)
-        KBm = Kinv @ BtW
-
-        def KB(v):
-            return KBm @ v
+        KL, KR = Kinv @ BtW, np.empty((0, 0))
     else:                                 # large bases: two cheaper products
-        def KB(v):
-            return Kinv @ (BtW @ v)
-    jet = GradientJet(d.density, d.mu0, M, order)
-    A = np.zeros((order + 1, n))
-    s = np.zeros(order + 1)
-    Q = np.zeros((order + 1, n + 1))
-    A[1], s[0] = c, sc
-    jet.rest(1)
-    _, P1 = jet.commit(1, (B @ c).reshape(3, M))
-    Q[1] = KB(P1.ravel())
-    for k in range(2, order + 1):
-        P0, P1 = jet.rest(k)
-        sol = KB((P0 + sc * P1).ravel())
-        if k > 2:
-            sol += s[1:k - 1] @ Q[k - 1:1:-1]
-        A[k], s[k - 1] = sol[:n], sol[n]
-        _, P1 = jet.commit(k, (B @ A[k]).reshape(3, M))
-        Q[k] = KB(P1.ravel())
-    return BranchSeries(s[:order].copy(), A, order, d, null_res)
+        KL, KR = np.ascontiguousarray(Kinv), BtW
+    plan = d.density._jet_plan(d.mu0)
+    compiled = getattr(d, "compiled_kernels", None)
+    recursion = getattr(compiled() if compiled else None, "series_recursion",
+                        _kernels.series_recursion)
+    A, s = recursion(order, sc, c, np.ascontiguousarray(B), KL, KR, plan.y0, plan.Tconv, plan.G,
+                     plan.L, plan.R, plan.n_nodes)
+    return BranchSeries(s, A, order, d, null_res)
 
 
 def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, polish_steps=1,
@@ -271,8 +254,9 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
         seeds = sign * reach * np.array([0.9, 1.0])
         targets = np.concatenate([targets, seeds[np.abs(seeds) > np.abs(targets[-1:]).max(initial=0)]])
     A0 = ser.a(targets)
-    results = newton_equilibria(d, A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
-                                polish_steps=polish_steps) if targets.size else []
+    newton = getattr(d, "newton_equilibria", None) or (lambda *a, **k: newton_equilibria(d, *a, **k))
+    results = newton(A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
+                     polish_steps=polish_steps) if targets.size else []
     found = {}
     ok = [i for i, res in enumerate(results) if res.converged]
     if ok:                                        # corrections must be small against the state

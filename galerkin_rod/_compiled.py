@@ -1,0 +1,68 @@
+"""The optional compiled path: :mod:`galerkin_rod._kernels` compiled by numba.
+
+numba is an optional extra (``pip install "galerkin_rod[fast]"``).  Nothing
+here is imported until a compiled kernel is first asked for, so
+``import galerkin_rod`` never imports numba.  The kernels are compiled from
+the very functions the interpreter runs (``numba.extending.register_jitable``
+for the helpers, ``numba.njit`` for the two entry points), with
+``cache=True``: the first call in a fresh installation compiles (a few
+seconds), later processes load the machine code from ``__pycache__``.
+
+Set the environment variable ``GALERKIN_ROD_JIT=0`` to disable the compiled
+path everywhere (``compiled="auto"`` then means interpreted).
+"""
+from __future__ import annotations
+
+import os
+import threading
+from types import SimpleNamespace
+
+__all__ = ["available", "kernels", "ENV"]
+
+#: environment variable that disables the compiled path when set to "0"
+ENV = "GALERKIN_ROD_JIT"
+
+_lock = threading.Lock()
+_state = {}
+
+
+def _load():
+    from numba import njit
+    from numba.extending import register_jitable
+
+    from . import _kernels as K
+    for helper in (K.monomials, K.bilinear, K.jet_conv, K.jet_commit, K._grid_monomials,
+                   K._maxabs, K._residual, K._lu_factor, K._lu_solve):
+        register_jitable(helper)
+    return SimpleNamespace(
+        series_recursion=njit(cache=True, nogil=True)(K.series_recursion),
+        newton_targets=njit(cache=True, nogil=True)(K.newton_targets),
+    )
+
+
+def kernels(required=False):
+    """The compiled kernels (``series_recursion``, ``newton_targets``), or ``None``.
+
+    ``None`` when numba is not installed or ``GALERKIN_ROD_JIT=0``; with
+    ``required=True`` those raise ImportError instead, naming the fix.
+    """
+    if os.environ.get(ENV, "1").strip() == "0":
+        if required:
+            raise ImportError(f"compiled=True but the compiled path is disabled by {ENV}=0")
+        return None
+    with _lock:
+        if "ns" not in _state:
+            try:
+                _state["ns"] = _load()
+            except ImportError as exc:
+                _state["ns"] = None
+                _state["error"] = exc
+    if _state["ns"] is None and required:
+        raise ImportError("compiled=True needs numba: pip install \"galerkin_rod[fast]\" "
+                          f"({_state['error']})")
+    return _state["ns"]
+
+
+def available():
+    """Whether the compiled path can be used (numba importable, not disabled)."""
+    return kernels() is not None
