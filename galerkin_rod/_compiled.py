@@ -4,7 +4,9 @@ numba is an optional extra (``pip install "galerkin_rod[fast]"``).  Nothing
 here is imported until a compiled kernel is first asked for, so
 ``import galerkin_rod`` never imports numba.  The kernels are compiled from
 the very functions the interpreter runs (``numba.extending.register_jitable``
-for the helpers, ``numba.njit`` for the two entry points), with
+for the helpers, ``numba.njit`` for the two entry points; only the Cauchy
+sums of the jet have a loop form for the compiler, ``_kernels.jet_conv_loops``,
+tested equal), with
 ``cache=True``: the first call in a fresh installation compiles (a few
 seconds), later processes load the machine code from ``__pycache__``.
 
@@ -28,12 +30,13 @@ _state = {}
 
 def _load():
     from numba import njit
-    from numba.extending import register_jitable
+    from numba.extending import overload, register_jitable
 
     from . import _kernels as K
-    for helper in (K.monomials, K.bilinear, K.jet_conv, K.jet_commit, K._grid_monomials,
+    for helper in (K.monomials, K.bilinear, K.jet_commit, K._grid_monomials,
                    K._maxabs, K._residual, K._lu_factor, K._lu_solve):
         register_jitable(helper)
+    overload(K.jet_conv)(lambda YL, YR, k: K.jet_conv_loops)
     return SimpleNamespace(
         series_recursion=njit(cache=True, nogil=True)(K.series_recursion),
         newton_targets=njit(cache=True, nogil=True)(K.newton_targets),

@@ -47,6 +47,7 @@ import math
 from functools import lru_cache
 
 import numpy as np
+import scipy.linalg.lapack
 
 from . import _kernels
 from .params import Params
@@ -336,8 +337,9 @@ class EnergyDensity:
                 n = len(indices)
                 e0, e1, coeffs = self._terms
                 struct, rows, cols, base, fac = _union_template(e0, e1, indices)
-                C = np.zeros((2 * n, len(struct.exps)))
-                np.add.at(C, (rows, cols), fac * coeffs[base])
+                m = len(struct.exps)
+                C = np.bincount(np.asarray(rows) * m + np.asarray(cols),
+                                weights=fac * coeffs[base], minlength=2 * n * m).reshape(2 * n, m)
                 both = self._cache[("union", indices)] = struct.with_coefficients(C)
                 both.indices = indices
             self._cache[("union", raw)] = both
@@ -649,8 +651,9 @@ class _JetPlan:
 
     def __init__(self, nodes, out0, out1, coeffs, mu0):
         n = len(nodes)
-        v0 = np.zeros(n)
-        A = np.zeros((n, n))
+        cf = coeffs.tolist()
+        v0 = [0.0] * n                      # node values at the base state (Python floats)
+        ents = []                           # (row, col, value) of the linear part A
         E = np.zeros((n, 3))
         pairs, scales, rows = [], [], []
         for t, node in enumerate(nodes):     # topological order: arguments come first
@@ -661,42 +664,50 @@ class _JetPlan:
             elif kind == "const":            # no order >= 1 terms
                 v0[t] = 1.0
             elif kind == "lin":
+                acc = 0.0
                 for f, i, b in node[1]:
-                    A[t, i] += f * coeffs[b]
-                v0[t] = A[t] @ v0
+                    ents.append((t, i, f * cf[b]))
+                    acc += f * cf[b] * v0[i]
+                v0[t] = acc
             elif kind == "mul":              # (LR)_k = conv + L_0 R_k + R_0 L_k
                 i, j = node[1], node[2]
                 v0[t] = v0[i] * v0[j]
-                A[t, i] += v0[j]
-                A[t, j] += v0[i]
+                ents += [(t, i, v0[j]), (t, j, v0[i])]
                 pairs.append((i, j)); scales.append(1.0); rows.append(t)
             elif kind == "recip":            # r x = 1
                 i = node[1]
                 v0[t] = 1.0 / v0[i]
-                A[t, i] += -v0[t] / v0[i]
+                ents.append((t, i, -v0[t] / v0[i]))
                 pairs.append((t, i)); scales.append(-1.0 / v0[i]); rows.append(t)
             elif kind == "sqrt":             # s^2 = x
                 i = node[1]
                 v0[t] = math.sqrt(v0[i])
-                A[t, i] += 0.5 / v0[t]
+                ents.append((t, i, 0.5 / v0[t]))
                 pairs.append((t, t)); scales.append(-0.5 / v0[t]); rows.append(t)
             elif kind == "div":              # d y = x
                 i, j = node[1], node[2]
                 v0[t] = v0[i] / v0[j]
-                A[t, i] += 1.0 / v0[j]
-                A[t, j] += -v0[t] / v0[j]
+                ents += [(t, i, 1.0 / v0[j]), (t, j, -v0[t] / v0[j])]
                 pairs.append((t, j)); scales.append(-1.0 / v0[j]); rows.append(t)
-        T = np.linalg.inv(np.eye(n) - A)          # A is strictly lower triangular
-        S = np.zeros((n, len(rows)))
-        S[rows, np.arange(len(rows))] = scales
+        I_A = np.eye(n)                      # I - A, A strictly lower triangular
+        if ents:
+            r_, c_, v_ = zip(*ents)
+            I_A -= np.bincount(np.array(r_) * n + np.array(c_), weights=v_,
+                               minlength=n * n).reshape(n, n)
+        # the inverse of the unit lower triangular I - A (dtrtri keeps the zero upper triangle)
+        T, info = scipy.linalg.lapack.dtrtri(I_A, lower=1)
+        if info != 0:                        # pragma: no cover - unit diagonal: never singular
+            T = np.linalg.inv(I_A)
         C = np.zeros((6, n))
         for r, terms in enumerate(list(out0) + list(out1)):
             for f, i, b in terms:
-                C[r, i] += f * coeffs[b]
-        rows_of = np.vstack([np.eye(n), C])       # nodes, P0, P1
-        self.Tconv = rows_of @ T @ S
-        self.G = rows_of @ T @ E
+                C[r, i] += f * cf[b]
+        TS = T[:, rows] * np.asarray(scales)     # T @ S, S[rows[c], c] = scales[c]
+        TE = T @ E
+        self.Tconv = np.concatenate([TS, C @ TS])     # rows: nodes, P0, P1
+        self.G = np.concatenate([TE, C @ TE])
         self.n_nodes, self.n_rows = n, n + 6
-        self.y0 = rows_of @ v0
+        v0 = np.asarray(v0)
+        self.y0 = np.concatenate([v0, C @ v0])
         p = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         self.L, self.R = p[:, 0], p[:, 1]

@@ -128,8 +128,12 @@ def check_eta(eta):
 def check_etas(etas):
     """``etas`` as a 1-D float array; ValueError unless non-zero, of one sign, increasing in |eta|."""
     etas = check_array("etas", np.atleast_1d(etas))
-    if etas.ndim != 1 or np.any(etas == 0.0) or not (np.all(etas > 0) or np.all(etas < 0)) \
-            or np.any(np.diff(np.abs(etas)) <= 0):
+    if etas.shape == (0,):
+        return etas
+    v = etas.tolist() if etas.ndim == 1 else [0.0]
+    sign = 1.0 if v[0] > 0.0 else -1.0 if v[0] < 0.0 else 0.0
+    # strictly monotone away from 0 from a non-zero first element: one sign, non-zero, |eta| up
+    if sign == 0.0 or any(sign * (b - a) <= 0.0 for a, b in zip(v, v[1:])):
         raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
                          "in |eta|")
     return etas

@@ -30,6 +30,7 @@ sigma H1`` whose singular points are the critical imbalances of section 3:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import NamedTuple
@@ -460,6 +461,7 @@ class GalerkinRod:
                 or (isinstance(compiled, str) and compiled == "auto")):
             raise ValueError(f"compiled = {compiled!r} is not one of ('auto', True, False)")
         self.compiled = compiled
+        self._kern = None           # resolved on first use (importing numba takes 0.3 s)
         self.params = params
         self.density = EnergyDensity(params, surface)
         self.surface = surface
@@ -593,8 +595,11 @@ class GalerkinRod:
         """
         if self.compiled is False:
             return None
-        from . import _compiled
-        return _compiled.kernels(required=self.compiled is True)
+        kern = self._kern
+        if kern is None:
+            from . import _compiled
+            kern = self._kern = _compiled.kernels(required=self.compiled is True) or False
+        return kern or None
 
     @single_threaded_blas
     def newton_equilibria(self, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_steps=1):
@@ -620,9 +625,11 @@ class GalerkinRod:
         T, n = A0.shape
         if n != self.size:
             raise ValueError(f"A0 has shape {A0.shape}; expected (T, {self.size}) = (T, size)")
-        s0 = np.array(np.broadcast_to(np.asarray(sigma0, dtype=float), (T,)))
-        etas = np.array(np.broadcast_to(np.asarray(etas, dtype=float), (T,)))
-        if not (np.all(np.isfinite(A0)) and np.all(np.isfinite(s0))):
+        s0 = np.asarray(sigma0, dtype=float)
+        s0 = s0 if s0.shape == (T,) else np.array(np.broadcast_to(s0, (T,)))
+        etas = np.asarray(etas, dtype=float)
+        etas = etas if etas.shape == (T,) else np.array(np.broadcast_to(etas, (T,)))
+        if not math.isfinite(float(A0.sum()) + float(s0.sum())):
             raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
         max_iter = int(check_scalar("max_iter", max_iter, lo=1))
         polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))

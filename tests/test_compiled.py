@@ -37,6 +37,14 @@ def test_lu_kernel_rejects_a_singular_matrix():
         _kernels._lu_factor(np.zeros((3, 3)))
 
 
+def test_jet_conv_loops_equal_the_array_expression():
+    rng = np.random.default_rng(1)
+    YL, YR = rng.standard_normal((6, 3, 5)), rng.standard_normal((6, 3, 5))
+    for k in range(1, 6):
+        np.testing.assert_allclose(_kernels.jet_conv_loops(YL, YR, k), _kernels.jet_conv(YL, YR, k),
+                                   rtol=1e-14, atol=1e-14)
+
+
 def test_monomials_kernel_matches_powers():
     E = np.array([[-2, 0, 0], [1, 2, 0], [3, 2, 1], [0, 0, 2]], dtype=np.int64)
     mu, p, q = np.array([0.5, 2.0]), np.array([0.3, -1.0]), np.array([2.0, 0.1])
