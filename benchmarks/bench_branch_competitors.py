@@ -5,6 +5,8 @@ surface; the error of a run is the max over the job's amplitudes of
 ``|sigma - sigma_ref|``:
 
 ``points``  sigma at the four amplitudes eta = 0.02, 0.05, 0.08, 0.10;
+``steps``   sigma at eta = 0.01, 0.02, ..., 0.1 (10 amplitudes: a coarse
+            branch);
 ``branch``  sigma on the resolved branch eta = 0.0025, 0.005, ..., 0.1
             (40 amplitudes: what a bifurcation diagram or a shape sequence
             needs).
@@ -14,10 +16,14 @@ Every timing is side by side in this process, best of at least ``REPEAT``
 one thread.
 
 Methods (one line each in the chart)
-    * ``galerkin``: ``GalerkinRod(CANONICAL, N).equilibria(etas)``, the
-      library default: the branch series at the pitchfork
+    * ``galerkin``: ``GalerkinRod(CANONICAL, N, compiled=False).equilibria(etas)``,
+      the core install (numpy only): the branch series at the pitchfork
       (:mod:`galerkin_rod.series`) predicts every amplitude, one batched
       Newton corrects them all;
+    * ``galerkin_fast``: the same with ``compiled=True`` (the optional extra
+      ``fast``: series recursion and Newton corrector compiled by numba,
+      :mod:`galerkin_rod._compiled`; compiled once before timing, as the
+      numba cache does for every later process);
     * ``galerkin_march``: the same rod with ``method="march"`` (one bordered
       Newton solve per amplitude-march step) -- the ablation that shows what
       the series buys;
@@ -69,7 +75,7 @@ import scipy
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from benchmarks.competitors.solve_bvp_rod import BVPRod  # noqa: E402
-from galerkin_rod import CANONICAL, GalerkinRod  # noqa: E402
+from galerkin_rod import CANONICAL, GalerkinRod, _compiled  # noqa: E402
 from galerkin_rod._blas import single_threaded_blas  # noqa: E402
 from galerkin_rod.equilibrium import solve_equilibrium  # noqa: E402
 
@@ -80,6 +86,7 @@ except ImportError:  # pragma: no cover - the FD module is optional here
 
 JOBS = {
     "points": (0.02, 0.05, 0.08, 0.10),
+    "steps": tuple(round(0.01 * k, 12) for k in range(1, 11)),
     "branch": tuple(round(0.0025 * k, 12) for k in range(1, 41)),
 }
 #: natural-continuation steps of the solve_bvp user who steps by 0.01 (points job)
@@ -96,6 +103,8 @@ BVP_VARIANTS = {  # job -> (label, analytic_jacobian, n_nodes, steps, tols); ste
                ("bvp_jac_n21", True, 21, None, BVP_TOLS),
                ("bvp_fdjac_n51", False, 51, None, BVP_TOLS),
                ("bvp_fine_jac_n51", True, 51, BVP_FINE_STEPS, BVP_TOLS)),
+    "steps": (("bvp_jac_n51", True, 51, None, BVP_TOLS),
+              ("bvp_jac_n21", True, 21, None, BVP_TOLS[:6])),
     "branch": (("bvp_jac_n51", True, 51, None, BVP_TOLS[:7]),
                ("bvp_jac_n21", True, 21, None, BVP_TOLS[:5])),
 }
@@ -103,6 +112,7 @@ GALERKIN_NS = (4, 5, 6, 7, 8, 10, 12, 16, 20, 24, 32, 40, 48)
 GALERKIN_MARCH_NS = (6, 8, 16, 24, 32, 48)
 FD_DENSE_CELLS = (16, 32, 64, 128)
 FD_BANDED_CELLS = {"points": (64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384),
+                   "steps": (64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384),
                    "branch": (64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384)}
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
@@ -120,8 +130,9 @@ def job_bvp(etas, steps, tol, jac, n_nodes):
     return np.array([br.sigma_at(e) for e in etas]), max(pt.n_nodes for pt in br.points)
 
 
-def job_galerkin(etas, n, method="series"):
-    return np.array([q.sigma for q in GalerkinRod(CANONICAL, n).equilibria(etas, method=method)])
+def job_galerkin(etas, n, method="series", compiled=False):
+    rod = GalerkinRod(CANONICAL, n, compiled=compiled)
+    return np.array([q.sigma for q in rod.equilibria(etas, method=method)])
 
 
 def job_galerkin_branch(n):
@@ -154,6 +165,11 @@ def measure(job, etas, ref, ref_rod):
     for n in GALERKIN_NS:
         t, sig = best_of(lambda: job_galerkin(etas, n))
         add("galerkin", dict(n_modes=n), t, error(sig))
+    if _compiled.available():
+        for n in GALERKIN_NS:
+            job_galerkin(etas, n, compiled=True)               # compile (or load the cache)
+            t, sig = best_of(lambda: job_galerkin(etas, n, compiled=True))
+            add("galerkin_fast", dict(n_modes=n), t, error(sig))
     for n in GALERKIN_MARCH_NS:
         t, sig = best_of(lambda: job_galerkin(etas, n, "march"))
         add("galerkin_march", dict(n_modes=n), t, error(sig))
@@ -230,14 +246,16 @@ def plot(rows, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    styles = {"galerkin": ("C0", "o", "-"), "galerkin_march": ("C0", "s", "--"),
+    styles = {"galerkin": ("C0", "o", "-"), "galerkin_fast": ("C9", "D", "-"),
+              "galerkin_march": ("C0", "s", "--"),
               "galerkin_branch": ("C0", "^", ":"), "fd_banded": ("C2", "o", "-"),
               "fd_dense": ("C2", "s", "--"), "bvp_jac_n51": ("C3", "o", "-"),
               "bvp_jac_n21": ("C3", "s", "--"), "bvp_fdjac_n51": ("C1", "o", "-"),
               "bvp_fine_jac_n51": ("C4", "x", ":")}
     titles = {"points": "sigma at eta = 0.02, 0.05, 0.08, 0.1",
+              "steps": "branch in steps d eta = 0.01 (10 amplitudes)",
               "branch": "branch resolved to d eta = 0.0025 (40 amplitudes)"}
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2))
+    fig, axes = plt.subplots(1, 3, figsize=(19, 5.6))
     for ax, job in zip(axes, JOBS):
         sel_job = [r for r in rows if r["job"] == job]
         for method in dict.fromkeys(r["method"] for r in sel_job):
@@ -250,10 +268,13 @@ def plot(rows, path):
         ratio = RATIOS.get(job, {})
         lines = []
         for comp in ("bvp_jac_n51", "fd_banded"):
-            r = ratio.get(comp, {}).get("galerkin", {})
-            txt = ", ".join(f"{k}: {v['ratio']:.0f}x" if v["ratio"] else f"{k}: -"
-                            for k, v in r.items())
-            lines.append(f"{comp} / galerkin: {txt}")
+            for gal in ("galerkin", "galerkin_fast"):
+                r = ratio.get(comp, {}).get(gal, {})
+                if not r:
+                    continue
+                txt = ", ".join(f"{k}: {v['ratio']:.0f}x" if v["ratio"] else f"{k}: -"
+                                for k, v in r.items())
+                lines.append(f"{comp} / {gal}: {txt}")
         ax.text(0.02, 0.02, "\n".join(lines), transform=ax.transAxes, fontsize=7,
                 va="bottom")
         ax.set_xlabel("wall time, construction included, best of >= 3 [s]")
@@ -266,6 +287,14 @@ def plot(rows, path):
 
 
 RATIOS = {}
+
+
+def _numba_version():
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba.__version__
 
 
 def main():
@@ -284,10 +313,12 @@ def main():
         comps = [v[0] for v in BVP_VARIANTS[job]] + ["galerkin_march"]
         if FiniteDifferenceRod is not None:
             comps += ["fd_dense", "fd_banded"] if job == "points" else ["fd_banded"]
-        RATIOS[job] = ratios(sel, ["galerkin"], comps)
+        gals = ["galerkin"] + (["galerkin_fast"] if _compiled.available() else [])
+        RATIOS[job] = ratios(sel, gals, comps)
     result = dict(
         what="work-precision of the canonical branch to eta = 0.1; jobs: 'points' = sigma at "
-             "eta = 0.02, 0.05, 0.08, 0.10, 'branch' = sigma at eta = 0.0025 k, k = 1..40; "
+             "eta = 0.02, 0.05, 0.08, 0.10, 'steps' = sigma at eta = 0.01 k, k = 1..10, "
+             "'branch' = sigma at eta = 0.0025 k, k = 1..40; "
              "error = max over the job's amplitudes of |sigma - sigma_ref|",
         jobs={k: list(v) for k, v in JOBS.items()},
         case=dict(eps=CANONICAL.eps, alpha=CANONICAL.alpha, gamma=CANONICAL.gamma,
@@ -309,7 +340,7 @@ def main():
         speed_ratio_at_equal_accuracy=RATIOS,
         machine=dict(platform=platform.platform(), cpus=os.cpu_count(),
                      numpy=np.__version__, scipy=scipy.__version__,
-                     python=platform.python_version()),
+                     numba=_numba_version(), python=platform.python_version()),
         rows=rows)
     os.makedirs(OUT, exist_ok=True)
     result["total_seconds"] = time.perf_counter() - t_start
@@ -318,10 +349,10 @@ def main():
     plot(rows, os.path.join(OUT, "bench_branch_competitors.png"))
     for job, by_comp in RATIOS.items():
         for comp, by_gal in by_comp.items():
-            r = by_gal["galerkin"]
-            print(f"{job:6s} {comp:18s} / galerkin: " + ", ".join(
-                f"{k}: {v['ratio']:.1f} ({v['competitor'][0]}/{v['galerkin'][0]})"
-                if v["ratio"] is not None else f"{k}: n/a" for k, v in r.items()))
+            for gal, r in by_gal.items():
+                print(f"{job:6s} {comp:18s} / {gal:13s}: " + ", ".join(
+                    f"{k}: {v['ratio']:.1f} ({v['competitor'][0]}/{v['galerkin'][0]})"
+                    if v["ratio"] is not None else f"{k}: n/a" for k, v in r.items()))
     print(f"total {result['total_seconds']:.0f} s")
 
 

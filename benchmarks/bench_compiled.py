@@ -48,7 +48,7 @@ from galerkin_rod.continuation import newton_equilibria  # noqa: E402
 from galerkin_rod.series import branch_series  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
-NS = (4, 5, 8, 12, 16, 20, 24, 32)
+NS = (4, 5, 8, 12, 16, 20, 24, 32, 40, 48, 64)
 JOBS = {"points": (0.02, 0.05, 0.08, 0.10),
         "branch": tuple(round(0.0025 * k, 12) for k in range(1, 41))}
 FIRST_CALL = """

@@ -26,6 +26,11 @@ import numpy as np
 
 #: status codes of :func:`newton_targets` (see ``galerkin.GalerkinRod.newton_equilibria``)
 CONVERGED, MAX_ITER, NAN, DOMAIN, HALVINGS = 0, 1, 2, 3, 4
+#: compiled, the bordered systems up to this size are factorised by :func:`_lu_factor` (kept for
+#: chord steps), larger ones solved by LAPACK each step: the loop LU is faster below about 30
+#: unknowns, LAPACK's 2-5 times faster from 50 (measured in numba 0.68: 3.1 vs 4.6 us at 21,
+#: 58 vs 26 us at 65)
+LU_MAX_SIZE = 32
 
 
 def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
@@ -274,7 +279,7 @@ def newton_targets(A0, s0, etas, mu0, B, Bt, w, ell, E, kmin, kmax, pmax, qmax, 
 
     Returns ``(Z, res, iters, status)``: states ``(a, sigma)`` (valid where
     ``status == CONVERGED``), residuals, Newton steps, status codes.
-    A singular Jacobian raises LinAlgError.
+    A singular Jacobian raises LinAlgError (from :func:`_lu_factor` or LAPACK).
     """
     T, n = A0.shape
     M = w.size
@@ -288,6 +293,8 @@ def newton_targets(A0, s0, etas, mu0, B, Bt, w, ell, E, kmin, kmax, pmax, qmax, 
     W3[M:2 * M] = w
     W3[2 * M:] = w
     J = np.zeros((n + 1, n + 1))
+    small = n + 1 <= LU_MAX_SIZE
+    LU = np.zeros((n + 1, n + 1))
     piv = np.zeros(n + 1, dtype=np.int64)
     for t in range(T):
         z = np.empty(n + 1)
@@ -323,10 +330,12 @@ def newton_targets(A0, s0, etas, mu0, B, Bt, w, ell, E, kmin, kmax, pmax, qmax, 
                 if not np.isfinite(J).all():
                     why = NAN
                     break
-                piv = _lu_factor(J)
+                if small:                      # own LU: faster than LAPACK's overhead here
+                    LU[:, :] = J
+                    piv = _lu_factor(LU)
                 has_jac = True
                 fresh = True
-            trial = z - half * _lu_solve(J, piv, r)
+            trial = z - half * (_lu_solve(LU, piv, r) if small else np.linalg.solve(J, r))
             okt, mt = _grid_monomials(trial[:n], mu0, B, M, E, kmin, kmax, pmax, qmax)
             pol = polish >= 0
             if not okt:

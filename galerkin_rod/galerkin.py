@@ -80,10 +80,11 @@ BATCH_FFT_WORK = 96
 TRANSFORMS = ("auto", "dense", "fft")
 
 #: ``compiled="auto"`` uses the compiled Newton kernel for ``n_modes <=
-#: COMPILED_NEWTON_MAX_N`` (it assembles one dense Hessian per target, O(N^2 M);
-#: beyond it the interpreted batch with FFT moments wins: measured by
-#: benchmarks/bench_compiled.py).
-COMPILED_NEWTON_MAX_N = 16
+#: COMPILED_NEWTON_MAX_N``: it assembles one dense Hessian per target (O(N^2 M)), so
+#: beyond it the interpreted batch with FFT moments wins.  benchmarks/bench_compiled.py:
+#: compiled 1.2-6 times faster on 4 and 40 targets for N = 4..32, slower at N = 40-64
+#: on 4 targets.
+COMPILED_NEWTON_MAX_N = 32
 
 #: NewtonResult status and reason of the compiled kernel's failure codes
 _COMPILED_FAILURES = {
