@@ -12,8 +12,11 @@ surface; the error of a run is the max over the job's amplitudes of
             needs).
 
 Every timing is side by side in this process, best of at least ``REPEAT``
-(more for fast jobs, see :func:`best_of`), construction included, BLAS on
-one thread.
+(more for fast jobs, up to ``MAX_REPEAT`` while under ``BUDGET`` seconds per
+row, see :func:`best_of`), construction included, BLAS on one thread, after
+a warm-up (:func:`warm_up`: every Galerkin configuration once, then a
+second of spinning, so that first-call costs and the CPU clock do not land
+on the first rows).
 
 Methods (one line each in the chart)
     * ``galerkin``: ``GalerkinRod(CANONICAL, N, compiled=False).equilibria(etas)``,
@@ -55,7 +58,7 @@ error uses its fastest time (an upper bound on its time, flagged
 ``"bound"``); a target below its finest error gives ``None``.
 
 Writes ``benchmarks/results/bench_branch_competitors.json`` and ``.png``.
-Run from the repository root (about 6 minutes on 2 shared cores)::
+Run from the repository root (about 3 minutes on 2 shared cores)::
 
     python benchmarks/bench_branch_competitors.py
 """
@@ -94,8 +97,8 @@ BVP_FINE_STEPS = tuple(round(0.01 * k, 12) for k in range(1, 11))
 REFERENCE_QUOTED = {0.02: 0.27001545654, 0.05: 0.26642543914, 0.08: 0.25967732072,
                     0.10: 0.25314521438}
 REPEAT = 3
-BUDGET = 0.3
-MAX_REPEAT = 25
+BUDGET = 0.6
+MAX_REPEAT = 200
 TARGETS = (1e-4, 1e-6, 1e-8, 1e-10)
 BVP_TOLS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 BVP_VARIANTS = {  # job -> (label, analytic_jacobian, n_nodes, steps, tols); steps None = the job's
@@ -297,8 +300,22 @@ def _numba_version():
     return numba.__version__
 
 
+def warm_up(seconds=1.0):
+    """Run the Galerkin jobs once per configuration (first-call costs: basis tables, numba
+    dispatch) and spin for ``seconds`` so that the CPU clock is up before the first timing."""
+    for etas in JOBS.values():
+        for n in GALERKIN_NS:
+            job_galerkin(etas, n)
+            if _compiled.available():
+                job_galerkin(etas, n, compiled=True)
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        job_galerkin(JOBS["points"], 8)
+
+
 def main():
     t_start = time.perf_counter()
+    warm_up()
     ref_rod = GalerkinRod(CANONICAL, 64)
     rows, refs = [], {}
     for job, etas in JOBS.items():

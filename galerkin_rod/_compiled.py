@@ -33,7 +33,7 @@ def _load():
     from numba.extending import overload, register_jitable
 
     from . import _kernels as K
-    for helper in (K.monomials, K.bilinear, K.jet_commit, K._grid_monomials,
+    for helper in (K.monomials, K.powers, K.bilinear, K.jet_commit, K._grid_monomials,
                    K._maxabs, K._residual, K._lu_factor, K._lu_solve):
         register_jitable(helper)
     overload(K.jet_conv)(lambda YL, YR, k: K.jet_conv_loops)

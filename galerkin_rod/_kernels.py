@@ -53,18 +53,19 @@ def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
             table[k - kmin] = table[k + 1 - kmin] * table[-1 - kmin]
     B = table[E[:, 0] - kmin]
     if pmax > 0:
-        pw = np.empty((pmax + 1, size))
-        pw[0] = 1.0
-        for i in range(1, pmax + 1):
-            pw[i] = pw[i - 1] * p
-        B *= pw[E[:, 1]]
+        B *= powers(p, pmax)[E[:, 1]]
     if qmax > 0:
-        qw = np.empty((qmax + 1, size))
-        qw[0] = 1.0
-        for i in range(1, qmax + 1):
-            qw[i] = qw[i - 1] * q
-        B *= qw[E[:, 2]]
+        B *= powers(q, qmax)[E[:, 2]]
     return B
+
+
+def powers(v, top):
+    """``v^0 .. v^top`` of a 1-D array by repeated multiplication, shape ``(top + 1, v.size)``."""
+    pw = np.empty((top + 1, v.size))
+    pw[0] = 1.0
+    for i in range(1, top + 1):
+        pw[i] = pw[i - 1] * v
+    return pw
 
 
 def bilinear(V, D, Yt, Dt, dw):

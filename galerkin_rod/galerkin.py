@@ -37,6 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg.lapack import dgesv as _dgesv, dpotrf as _dpotrf
 
 from . import _kernels
 from ._blas import single_threaded_blas
@@ -363,13 +364,13 @@ def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
     J[n, 0] = 1.0
     scale = np.linalg.norm(H0)
     last = np.inf
+    rhs = np.zeros(n + 1)
     for _ in range(max_steps):
         H = H0 + sigma * H1
-        r = H @ v
+        rhs[:n] = H @ v
         J[:n, :n], J[:n, n] = H, H1 @ v
-        try:
-            step = np.linalg.solve(J, np.append(r, 0.0))
-        except np.linalg.LinAlgError:
+        _, _, step, info = _dgesv(J, rhs)          # LAPACK directly: numpy's wrapper costs more
+        if info != 0:
             return None
         size = float(np.abs(step).max())
         if not np.isfinite(size):
@@ -382,9 +383,7 @@ def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
     res = float(np.linalg.norm((H0 + sigma * H1) @ v) / (scale * np.linalg.norm(v)))
     if not (res <= 1e-12 and sigma > 0.0):
         return None
-    try:
-        np.linalg.cholesky(H0 + sigma * (1.0 - shrink) * H1)
-    except np.linalg.LinAlgError:
+    if _dpotrf(H0 + sigma * (1.0 - shrink) * H1)[1] != 0:      # not positive definite
         return None
     return float(sigma), v, res
 
@@ -792,7 +791,8 @@ class GalerkinRod:
         Hessian is ``sum_ij d_ij G_ij`` with the basis tables ``G_ij = B_i^T W B_j``."""
         P0, P1 = _straight_partials(self.density, self.mu0)
         G = self._pair_grams
-        return np.tensordot(P0, G, 1), np.tensordot(P1, G, 1)
+        H = (np.stack([P0, P1]) @ G.reshape(6, -1)).reshape(2, *G.shape[1:])
+        return H[0], H[1]
 
     def _closed_form_candidate(self):
         """``(sigma, v)`` from eqs. (sigmac) and (K), or None (gamma = 0)."""

@@ -90,7 +90,7 @@ class BranchSeries:
     def sigma(self, eta):
         """``sigma(eta)`` from the truncated series (broadcasts over ``eta``)."""
         eta = np.asarray(eta, dtype=float)
-        return np.polynomial.polynomial.polyval(eta, self.sigma_coefficients)
+        return (eta[..., None] ** np.arange(self.sigma_coefficients.size)) @ self.sigma_coefficients
 
     def a(self, eta):
         """Coefficient vector ``a(eta)`` from the truncated series.
