@@ -17,15 +17,48 @@ from __future__ import annotations
 
 import os
 import threading
+import warnings
 from types import SimpleNamespace
 
-__all__ = ["available", "kernels", "ENV"]
+__all__ = ["available", "kernels", "ENV", "CompileFailed"]
 
 #: environment variable that disables the compiled path when set to "0"
 ENV = "GALERKIN_ROD_JIT"
 
 _lock = threading.Lock()
 _state = {}
+
+
+class CompileFailed(ImportError):
+    """numba could not compile a kernel (e.g. an untested numba/numpy pair).
+
+    With ``compiled="auto"`` the caller falls back to the interpreted path
+    (a RuntimeWarning says so once, and the compiled path stays off for the
+    process); with ``compiled=True`` it is raised.
+    """
+
+
+def _guarded(name, dispatcher):
+    """``dispatcher`` that turns numba's compile errors into :class:`CompileFailed`."""
+    from numba.core.errors import NumbaError
+
+    def call(*args):
+        if "failed" in _state:
+            raise CompileFailed(_state["failed"])
+        try:
+            return dispatcher(*args)
+        except NumbaError as exc:
+            why = f"numba could not compile {name} ({type(exc).__name__}: {exc})"
+            with _lock:
+                first = "failed" not in _state
+                _state["failed"] = why
+            if first:
+                warnings.warn(f"{why}; galerkin_rod uses the interpreted path", RuntimeWarning,
+                              stacklevel=3)
+            raise CompileFailed(why) from exc
+
+    call.dispatcher = dispatcher
+    return call
 
 
 def _load():
@@ -37,17 +70,16 @@ def _load():
                    K._maxabs, K._residual, K._lu_factor, K._lu_solve):
         register_jitable(helper)
     overload(K.jet_conv)(lambda YL, YR, k: K.jet_conv_loops)
-    return SimpleNamespace(
-        series_recursion=njit(cache=True, nogil=True)(K.series_recursion),
-        newton_targets=njit(cache=True, nogil=True)(K.newton_targets),
-    )
+    return SimpleNamespace(**{name: _guarded(name, njit(cache=True, nogil=True)(getattr(K, name)))
+                              for name in ("series_recursion", "newton_targets")})
 
 
 def kernels(required=False):
     """The compiled kernels (``series_recursion``, ``newton_targets``), or ``None``.
 
-    ``None`` when numba is not installed or ``GALERKIN_ROD_JIT=0``; with
-    ``required=True`` those raise ImportError instead, naming the fix.
+    ``None`` when numba is not installed, ``GALERKIN_ROD_JIT=0``, or a kernel
+    failed to compile earlier in this process; with ``required=True`` those
+    raise ImportError (or :class:`CompileFailed`) instead, naming the fix.
     """
     if os.environ.get(ENV, "1").strip() == "0":
         if required:
@@ -63,6 +95,10 @@ def kernels(required=False):
     if _state["ns"] is None and required:
         raise ImportError("compiled=True needs numba: pip install \"galerkin_rod[fast]\" "
                           f"({_state['error']})")
+    if "failed" in _state:                 # a kernel did not compile: off for this process
+        if required:
+            raise CompileFailed(_state["failed"])
+        return None
     return _state["ns"]
 
 

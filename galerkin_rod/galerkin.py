@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg
 from scipy.linalg.lapack import dgesv as _dgesv, dpotrf as _dpotrf
 
-from . import _kernels
+from . import _compiled, _kernels
 from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
@@ -597,7 +597,6 @@ class GalerkinRod:
             return None
         kern = self._kern
         if kern is None:
-            from . import _compiled
             kern = self._kern = _compiled.kernels(required=self.compiled is True) or False
         return kern or None
 
@@ -609,8 +608,10 @@ class GalerkinRod:
         batched), or its compiled twin :func:`galerkin_rod._kernels.newton_targets`
         for the truncated surface with ``n_modes <= COMPILED_NEWTON_MAX_N`` when
         :meth:`compiled_kernels` is available; same rules, same results to
-        rounding (a singular Jacobian in the compiled kernel reruns the
-        interpreted one, which reports it).
+        rounding.  A singular Jacobian in the compiled kernel reruns the
+        interpreted one, which reports it; so does a kernel numba cannot
+        compile (:class:`galerkin_rod._compiled.CompileFailed`, raised instead
+        if ``compiled=True``).
 
         Returns
         -------
@@ -640,7 +641,9 @@ class GalerkinRod:
                 A0, s0, etas, float(self.mu0), ops.B, ops.Bt, ops.w, self.amplitude_vector(),
                 poly._E, *poly._krange, *poly._pqmax, *_split_rows(poly), ops.V, ops.D, ops.Yt, ops.Dt,
                 float(tol), max_iter, polish_steps)
-        except np.linalg.LinAlgError:
+        except (np.linalg.LinAlgError, _compiled.CompileFailed) as exc:
+            if isinstance(exc, _compiled.CompileFailed) and self.compiled is True:
+                raise
             return newton_equilibria(self, A0, s0, etas, tol=tol, max_iter=max_iter,
                                      polish_steps=polish_steps)
         out = []

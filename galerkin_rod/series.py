@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._blas import single_threaded_blas
-from . import _kernels
+from . import _compiled, _kernels
 from .params import check_scalar
 
 __all__ = ["BranchSeries", "branch_series", "series_equilibria", "DEFAULT_ORDER", "REACH_DELTA"]
@@ -181,11 +181,16 @@ def branch_series(d, order=DEFAULT_ORDER):
     else:                                 # large bases: two cheaper products
         KL, KR = np.ascontiguousarray(Kinv), BtW
     plan = d.density._jet_plan(d.mu0)
+    args = (order, sc, c, np.ascontiguousarray(B), KL, KR, plan.y0, plan.Tconv, plan.G, plan.L,
+            plan.R, plan.n_nodes)
     compiled = getattr(d, "compiled_kernels", None)
-    recursion = getattr(compiled() if compiled else None, "series_recursion",
-                        _kernels.series_recursion)
-    A, s = recursion(order, sc, c, np.ascontiguousarray(B), KL, KR, plan.y0, plan.Tconv, plan.G,
-                     plan.L, plan.R, plan.n_nodes)
+    kern = compiled() if compiled else None
+    try:
+        A, s = (kern.series_recursion if kern else _kernels.series_recursion)(*args)
+    except _compiled.CompileFailed:
+        if getattr(d, "compiled", None) is True:
+            raise
+        A, s = _kernels.series_recursion(*args)
     return BranchSeries(s, A, order, d, null_res)
 
 

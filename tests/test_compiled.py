@@ -165,3 +165,30 @@ def test_large_bases_and_the_exact_surface_use_the_interpreted_newton(monkeypatc
     for rod in (big, exact, small):
         rod.equilibria([0.01, 0.02])
     assert seen == [big, exact]
+
+
+@needs_numba
+def test_a_kernel_numba_cannot_compile_falls_back_with_a_warning(monkeypatch):
+    from numba.core.errors import TypingError
+    monkeypatch.setattr(_compiled, "_state", dict(_compiled._state))   # isolate "failed"
+
+    def untypable(*args):
+        raise TypingError("no implementation for this numba")
+
+    broken = type("Broken", (), {
+        "series_recursion": staticmethod(_compiled._guarded("series_recursion", untypable)),
+        "newton_targets": staticmethod(_compiled._guarded("newton_targets", untypable))})
+    etas = [0.05, 0.08]
+    ref = GalerkinRod(CANONICAL, 6, compiled=False).equilibria(etas)
+    auto = GalerkinRod(CANONICAL, 6)
+    monkeypatch.setattr(auto, "compiled_kernels", lambda: broken)
+    with pytest.warns(RuntimeWarning, match="could not compile series_recursion"):
+        got = auto.equilibria(etas)
+    assert [abs(a.sigma - b.sigma) < 1e-12 for a, b in zip(got, ref)] == [True, True]
+    strict = GalerkinRod(CANONICAL, 6, compiled=True)
+    monkeypatch.setattr(strict, "compiled_kernels", lambda: broken)
+    with pytest.raises(_compiled.CompileFailed, match="series_recursion"):
+        strict.equilibria(etas)
+    assert _compiled.kernels() is None                  # off for the rest of the process
+    with pytest.raises(_compiled.CompileFailed):
+        _compiled.kernels(required=True)
