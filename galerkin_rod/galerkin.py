@@ -92,9 +92,9 @@ _COMPILED_FAILURES = {
     _kernels.MAX_ITER: ("max_iter", "no convergence in {it} iterations (residual {res:.2e} > "
                                     "tol {tol:.1e})"),
     _kernels.NAN: ("nan", "non-finite residual or Jacobian after {it} iterations"),
-    _kernels.DOMAIN: ("domain", "the iterate left the admissible set mu > 0 (or gave "
-                                "non-finite fields) after {it} iterations, also with the step "
-                                "halved 5 times"),
+    _kernels.DOMAIN: ("domain", "the state is outside the admissible set mu > 0 (or gives "
+                                "non-finite fields) after {it} iterations: the initial guess, "
+                                "or every step even when halved 5 times"),
     _kernels.HALVINGS: ("max_iter", "no decrease of the residual after 5 step halvings"),
 }
 
@@ -591,7 +591,8 @@ class GalerkinRod:
     def compiled_kernels(self):
         """The compiled kernels of :mod:`galerkin_rod._compiled`, or ``None`` (interpreted).
 
-        Raises ImportError if ``compiled=True`` and numba is missing.
+        Raises ImportError if ``compiled=True`` and numba is missing (or
+        ``CompileFailed`` if a kernel failed to compile earlier).
         """
         if self.compiled is False:
             return None
@@ -639,8 +640,8 @@ class GalerkinRod:
         try:
             Z, res, iters, status = kern.newton_targets(
                 A0, s0, etas, float(self.mu0), ops.B, ops.Bt, ops.w, self.amplitude_vector(),
-                poly._E, *poly._krange, *poly._pqmax, *_split_rows(poly), ops.V, ops.D, ops.Yt, ops.Dt,
-                float(tol), max_iter, polish_steps)
+                poly._E, *poly._krange, *poly._pqmax, *_split_rows(poly), ops.V, ops.D, ops.Yt,
+                ops.Dt, float(tol), max_iter, polish_steps)
         except (np.linalg.LinAlgError, _compiled.CompileFailed) as exc:
             if isinstance(exc, _compiled.CompileFailed) and self.compiled is True:
                 raise

@@ -1,4 +1,5 @@
 """Hypothesis strategies for the admissible parameter space."""
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from galerkin_rod import Params
@@ -13,3 +14,9 @@ GAMMA = st.floats(0.3, 20.0)
 def params(draw, eps=EPS, alpha=ALPHA, gamma=GAMMA):
     """A ``Params`` drawn from the admissible box."""
     return Params(draw(eps), draw(alpha), draw(gamma))
+
+
+def examples(fraction):
+    """A fraction of the active hypothesis profile's max_examples (at least 3), so that
+    ``HYPOTHESIS_PROFILE=thorough`` scales the slower property tests up too."""
+    return max(3, int(settings.default.max_examples * fraction))

@@ -15,6 +15,7 @@ from galerkin_rod import CANONICAL, GalerkinRod, _compiled, _kernels
 from galerkin_rod.continuation import newton_equilibria
 from galerkin_rod.series import branch_series
 
+from strategies import examples as _examples
 from strategies import params
 
 needs_numba = pytest.mark.skipif(not _compiled.available(), reason="numba not installed")
@@ -99,7 +100,7 @@ def test_compiled_equilibria_equal_interpreted_on_the_branch(n_modes):
 
 
 @needs_numba
-@settings(max_examples=15)
+@settings(max_examples=_examples(0.6))
 @given(params(gamma=st.floats(1.0, 20.0)), st.integers(3, 10), st.booleans())
 def test_compiled_equilibria_equal_interpreted_over_parameters(p, n_modes, negative):
     interp = GalerkinRod(p, n_modes, compiled=False)

@@ -24,6 +24,7 @@ from galerkin_rod.finite_differences import (FiniteDifferenceRod, observed_order
                                              richardson)
 from galerkin_rod.pitchfork import pitchfork
 from galerkin_rod.reduction import second_order_correction
+from strategies import examples as _examples
 from strategies import params
 
 #: Reference branch sigma(eta) at the canonical parameters (docs: Galerkin N=128
@@ -32,10 +33,6 @@ REF_SIGMA = {0.02: 0.27001545654, 0.05: 0.26642543914, 0.08: 0.25967732072, 0.10
 CREASE_ETA = 0.0493791138086
 BETA2 = -3.417628504553227
 SC = float(sigma_c(*CANONICAL.as_tuple()))
-
-
-def _examples(fraction):
-    return max(3, int(settings.default.max_examples * fraction))
 
 
 def _state(rod, seed, scale=0.02):

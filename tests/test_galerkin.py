@@ -10,13 +10,8 @@ from scipy.optimize import brentq
 from galerkin_rod import CANONICAL, Params, critical_mode, critical_values, mu0, sigma_c
 from galerkin_rod.analytic import sigma_of_omega
 from galerkin_rod.galerkin import GalerkinRod
+from strategies import examples as _examples
 from strategies import params
-
-
-def _examples(fraction):
-    """A fraction of the active hypothesis profile's max_examples (so that
-    HYPOTHESIS_PROFILE=thorough scales these tests up too)."""
-    return max(3, int(settings.default.max_examples * fraction))
 
 SURFACES = ("truncated", "exact")
 TRANSFORMS = ("dense", "fft")
@@ -296,7 +291,7 @@ def _pencil_pair(rod):
     return float(sp.sigma[0]), sp.modes[0] / sp.modes[0][0]
 
 
-@settings(max_examples=max(3, settings.default.max_examples // 3))
+@settings(max_examples=_examples(1 / 3))
 @given(params(), st.sampled_from(["truncated", "exact"]))
 def test_certified_null_pair_equals_the_generalized_eigenproblem(p, surface):
     rod = GalerkinRod(p, 6, surface=surface)

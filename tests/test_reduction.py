@@ -16,6 +16,7 @@ from galerkin_rod import CANONICAL
 from galerkin_rod.galerkin import GalerkinRod
 from galerkin_rod.pitchfork import Pitchfork
 from galerkin_rod.reduction import modal_pitchfork
+from strategies import examples as _examples
 from strategies import params
 
 

@@ -22,13 +22,10 @@ from galerkin_rod.continuation import newton_equilibria, newton_equilibrium
 from galerkin_rod.energy import EnergyDensity, GradientJet
 from galerkin_rod.equilibrium import EquilibriumError, march_equilibria
 from galerkin_rod.series import BranchSeries, branch_series, series_equilibria
+from strategies import examples as _examples
 from strategies import params
 
 ETAS = (0.02, 0.05, 0.08, 0.10)
-
-
-def _examples(fraction):
-    return max(3, int(settings.default.max_examples * fraction))
 
 
 # ------------------------------------------------------------------ GradientJet
