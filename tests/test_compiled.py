@@ -70,6 +70,7 @@ def test_disabled_by_environment(monkeypatch):
 
 
 def test_compiled_true_without_numba_names_the_extra(monkeypatch):
+    monkeypatch.delenv(_compiled.ENV, raising=False)
     monkeypatch.setattr(_compiled, "_state", {"ns": None, "error": ImportError("no numba")})
     assert GalerkinRod(CANONICAL, 6).compiled_kernels() is None          # "auto": interpreted
     with pytest.raises(ImportError, match=r"galerkin_rod\[fast\]"):
