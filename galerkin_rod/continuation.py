@@ -100,6 +100,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -256,9 +257,9 @@ def _checked_int(name, value):
 
 
 # ============================================================================ Newton
-@dataclass(frozen=True)
-class NewtonResult:
-    """Outcome of :func:`newton_equilibrium`.
+class NewtonResult(NamedTuple):
+    """Outcome of :func:`newton_equilibrium` (an immutable record; a named tuple, because the
+    batched correctors create one per target and a frozen dataclass costs 3 times more).
 
     Attributes
     ----------

@@ -276,6 +276,9 @@ def straight_pencil(density, mu0, basis):
 
 def _straight_partials(density, mu0):
     """Second partials of w0 and w_sigma at the straight state (constants), ``_PAIRS`` order."""
+    if density.surface == "truncated":      # the hot path's partial set, already built
+        P0, P1 = density.partials_affine(mu0, 0.0, 0.0, _FIRST + _PAIRS)
+        return P0[3:], P1[3:]
     return density.partials_affine(mu0, 0.0, 0.0, _PAIRS)
 
 
@@ -397,8 +400,11 @@ def straight_state(density):
     root: the straight state minimises ``w(mu, 0, 0)``).
     """
     m = float(_mu0(*density.params.as_tuple()))
+    # truncated: the partial set of the Galerkin hot path (one polynomial set per density)
+    ix, rows = ((_FIRST + _PAIRS, [0, 3]) if density.surface == "truncated"
+                else (((0,), (0, 0)), [0, 1]))
     for _ in range(3):
-        (d1, d2), _ = density.partials_affine(m, 0.0, 0.0, ((0,), (0, 0)))
+        d1, d2 = density.partials_affine(m, 0.0, 0.0, ix)[0][rows]
         step = float(d1 / d2)
         m -= step
         if abs(step) <= 4 * np.finfo(float).eps * m:
