@@ -475,6 +475,25 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
     return NewtonResult(True, status, reason, it, res, z[:n], float(z[n]), eta)
 
 
+def batch_targets(d, A0, sigma0, etas):
+    """``(A0, sigma0, etas)`` of a batched Newton call as float arrays ``(T, n), (T,), (T,)``.
+
+    Raises ValueError unless ``A0`` has ``d.size`` columns and every guess is finite
+    (``sigma0`` and ``etas`` broadcast to the ``T`` targets).
+    """
+    A0 = np.array(A0, dtype=float, ndmin=2)
+    T, n = A0.shape
+    if n != int(d.size):
+        raise ValueError(f"A0 has shape {A0.shape}; expected (T, {int(d.size)}) = (T, d.size)")
+    sigma0 = np.asarray(sigma0, dtype=float)
+    sigma0 = sigma0 if sigma0.shape == (T,) else np.array(np.broadcast_to(sigma0, (T,)))
+    etas = np.asarray(etas, dtype=float)
+    etas = etas if etas.shape == (T,) else np.array(np.broadcast_to(etas, (T,)))
+    if not math.isfinite(float(A0.sum()) + float(sigma0.sum())):
+        raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
+    return A0, sigma0, etas
+
+
 #: below this size :func:`newton_equilibria` keeps the bordered Jacobians and solves them as
 #: one stack each step (one LAPACK call; Python overhead dominates there), above it LU factors.
 _BATCHED_BELOW = 64
@@ -516,16 +535,11 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     """
     import scipy.linalg
 
-    A0 = np.array(A0, dtype=float, ndmin=2)
+    A0, sigma0, etas = batch_targets(d, A0, sigma0, etas)
     T, n = A0.shape
-    if n != int(d.size):
-        raise ValueError(f"A0 has shape {A0.shape}; expected (T, {int(d.size)}) = (T, d.size)")
-    etas = np.array(np.broadcast_to(np.asarray(etas, dtype=float), (T,)))
     ell = _amplitude_vector(d)
     Z = np.empty((T, n + 1))
     Z[:, :n], Z[:, n] = A0, sigma0
-    if not np.all(np.isfinite(Z)):
-        raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
 
     def residual(idx, Zi):
         R = np.empty((len(idx), n + 1))

@@ -30,7 +30,6 @@ sigma H1`` whose singular points are the critical imbalances of section 3:
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import NamedTuple
@@ -624,21 +623,13 @@ class GalerkinRod:
         -------
         list of NewtonResult
         """
-        from .continuation import NewtonResult, newton_equilibria
+        from .continuation import NewtonResult, batch_targets, newton_equilibria
         kern = self.compiled_kernels()
-        A0 = np.array(A0, dtype=float, ndmin=2)
         if kern is None or self.surface != "truncated" or self.n_modes > COMPILED_NEWTON_MAX_N:
             return newton_equilibria(self, A0, sigma0, etas, tol=tol, max_iter=max_iter,
                                      polish_steps=polish_steps)
+        A0, s0, etas = batch_targets(self, A0, sigma0, etas)
         T, n = A0.shape
-        if n != self.size:
-            raise ValueError(f"A0 has shape {A0.shape}; expected (T, {self.size}) = (T, size)")
-        s0 = np.asarray(sigma0, dtype=float)
-        s0 = s0 if s0.shape == (T,) else np.array(np.broadcast_to(s0, (T,)))
-        etas = np.asarray(etas, dtype=float)
-        etas = etas if etas.shape == (T,) else np.array(np.broadcast_to(etas, (T,)))
-        if not math.isfinite(float(A0.sum()) + float(s0.sum())):
-            raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
         max_iter = int(check_scalar("max_iter", max_iter, lo=1))
         polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
         poly = self.density.affine_polyset(_FIRST + _PAIRS)

@@ -194,3 +194,17 @@ def test_a_kernel_numba_cannot_compile_falls_back_with_a_warning(monkeypatch):
     assert _compiled.kernels() is None                  # off for the rest of the process
     with pytest.raises(_compiled.CompileFailed):
         _compiled.kernels(required=True)
+
+
+@pytest.mark.parametrize("compiled", [False, "auto"])
+def test_batched_newton_rejects_bad_guesses_on_both_paths(compiled):
+    rod = GalerkinRod(CANONICAL, 6, compiled=compiled)
+    good = np.zeros((2, rod.size))
+    with pytest.raises(ValueError, match=r"A0 has shape \(2, 5\); expected \(T, 24\)"):
+        rod.newton_equilibria(np.zeros((2, 5)), 0.27, [0.01, 0.02])
+    bad = good.copy()
+    bad[1, 3] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        rod.newton_equilibria(bad, 0.27, [0.01, 0.02])
+    with pytest.raises(ValueError, match="non-finite"):
+        rod.newton_equilibria(good, [0.27, np.inf], [0.01, 0.02])
