@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 import warnings
 from types import SimpleNamespace
 
-__all__ = ["available", "kernels", "ENV", "CompileFailed"]
+__all__ = ["available", "kernels", "ENV", "CompileFailed", "CompileNotice"]
 
 #: environment variable that disables the compiled path when set to "0"
 ENV = "GALERKIN_ROD_JIT"
@@ -38,15 +39,37 @@ class CompileFailed(ImportError):
     """
 
 
+class CompileNotice(UserWarning):
+    """A kernel's first call compiled it (it took more than ``NOTICE_SECONDS``); the
+    machine code is cached, so later processes load it instead."""
+
+
+#: a first call slower than this is announced by a :class:`CompileNotice`
+NOTICE_SECONDS = 2.0
+
+
 def _guarded(name, dispatcher):
-    """``dispatcher`` that turns numba's compile errors into :class:`CompileFailed`."""
+    """``dispatcher`` that turns numba's compile errors into :class:`CompileFailed` and
+    announces a slow first call (a compilation) by a :class:`CompileNotice`."""
     from numba.core.errors import NumbaError
+    untimed = [True]           # the first call has not run yet
 
     def call(*args):
         if "failed" in _state:
             raise CompileFailed(_state["failed"])
         try:
-            return dispatcher(*args)
+            if not untimed[0]:
+                return dispatcher(*args)
+            untimed[0] = False
+            start = time.perf_counter()
+            out = dispatcher(*args)
+            spent = time.perf_counter() - start
+            if spent > NOTICE_SECONDS:
+                warnings.warn(f"galerkin_rod compiled its numba kernel {name} in {spent:.0f} s "
+                              "(once: the machine code is cached for later processes; "
+                              f"{ENV}=0 disables the compiled path)", CompileNotice,
+                              stacklevel=3)
+            return out
         except NumbaError as exc:
             why = f"numba could not compile {name} ({type(exc).__name__}: {exc})"
             with _lock:

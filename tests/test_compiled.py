@@ -208,3 +208,17 @@ def test_batched_newton_rejects_bad_guesses_on_both_paths(compiled):
         rod.newton_equilibria(bad, 0.27, [0.01, 0.02])
     with pytest.raises(ValueError, match="non-finite"):
         rod.newton_equilibria(good, [0.27, np.inf], [0.01, 0.02])
+
+
+@needs_numba
+def test_a_slow_first_call_is_announced_once(monkeypatch):
+    monkeypatch.setattr(_compiled, "NOTICE_SECONDS", -1.0)        # every first call is "slow"
+    calls = []
+    kernel = _compiled._guarded("series_recursion", lambda *args: calls.append(args) or 7)
+    with pytest.warns(_compiled.CompileNotice, match="compiled its numba kernel series_recursion"):
+        assert kernel(1, 2) == 7
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert kernel(3) == 7                                     # later calls: silent
+    assert calls == [(1, 2), (3,)]
