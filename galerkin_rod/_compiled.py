@@ -80,7 +80,6 @@ def _guarded(name, dispatcher):
                               stacklevel=3)
             raise CompileFailed(why) from exc
 
-    call.dispatcher = dispatcher
     return call
 
 

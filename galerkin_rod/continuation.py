@@ -642,16 +642,27 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
         half[halve] *= 0.5
         fail(halve[half[halve] < 0.5 ** 5], "no decrease of the residual after 5 step halvings",
              "max_iter")
+    return batch_results(Z, res, iters, etas, res <= tol,
+                         lambda t, it, r: (status[t], reason[t] or "not converged"))
+
+
+def batch_results(Z, res, iters, etas, converged, failure):
+    """One NewtonResult per target of a batched Newton solve.
+
+    ``Z``: states ``(a, sigma)`` by row; ``res``, ``iters``: last residuals and
+    steps; ``converged``: booleans; ``failure(t, iterations, residual)`` gives
+    ``(status, reason)`` of an unconverged target, which carries no state.
+    """
+    n = Z.shape[1] - 1
     out = []
-    for t in range(T):
-        it = int(iters[t])
-        if res[t] <= tol:
-            out.append(NewtonResult(True, "converged",
-                                    f"converged in {it} iterations (residual {res[t]:.2e})", it,
-                                    float(res[t]), Z[t, :n].copy(), float(Z[t, n]), float(etas[t])))
+    for t in range(len(res)):
+        it, r = int(iters[t]), float(res[t])
+        if converged[t]:
+            out.append(NewtonResult(True, "converged", f"converged in {it} iterations "
+                                    f"(residual {r:.2e})", it, r, Z[t, :n].copy(),
+                                    float(Z[t, n]), float(etas[t])))
         else:
-            out.append(NewtonResult(False, status[t], reason[t] or "not converged", it,
-                                    float(res[t])))
+            out.append(NewtonResult(False, *failure(t, it, r), it, r))
     return out
 
 

@@ -623,13 +623,12 @@ class GalerkinRod:
         -------
         list of NewtonResult
         """
-        from .continuation import NewtonResult, batch_targets, newton_equilibria
+        from .continuation import batch_results, batch_targets, newton_equilibria
         kern = self.compiled_kernels()
         if kern is None or self.surface != "truncated" or self.n_modes > COMPILED_NEWTON_MAX_N:
             return newton_equilibria(self, A0, sigma0, etas, tol=tol, max_iter=max_iter,
                                      polish_steps=polish_steps)
         A0, s0, etas = batch_targets(self, A0, sigma0, etas)
-        T, n = A0.shape
         max_iter = int(check_scalar("max_iter", max_iter, lo=1))
         polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
         poly = self.density.affine_polyset(_FIRST + _PAIRS)
@@ -644,17 +643,11 @@ class GalerkinRod:
                 raise
             return newton_equilibria(self, A0, s0, etas, tol=tol, max_iter=max_iter,
                                      polish_steps=polish_steps)
-        out = []
-        for t in range(T):
-            it, r = int(iters[t]), float(res[t])
-            if status[t] == _kernels.CONVERGED:
-                out.append(NewtonResult(True, "converged",
-                                        f"converged in {it} iterations (residual {r:.2e})", it, r,
-                                        Z[t, :n].copy(), float(Z[t, n]), float(etas[t])))
-            else:
-                kind, why = _COMPILED_FAILURES[int(status[t])]
-                out.append(NewtonResult(False, kind, why.format(it=it, res=r, tol=tol), it, r))
-        return out
+        def failure(t, it, r):
+            kind, why = _COMPILED_FAILURES[int(status[t])]
+            return kind, why.format(it=it, res=r, tol=tol)
+
+        return batch_results(Z, res, iters, etas, status == _kernels.CONVERGED, failure)
 
     # -- batches of states (used by the batched Newton of the series predictor) -------
     def _batch_partials(self, A):
