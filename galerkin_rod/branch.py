@@ -27,8 +27,10 @@ key                dtype, shape   content
 ``header`` is a JSON object with keys ``format`` (``"galerkin_rod.branch"``),
 ``version`` (``1``), ``status``, ``stop_reason``, ``metadata`` (free-form
 JSON), ``event_value_kinds`` (list of str) and ``events`` (list of objects
-with ``kind, eta, sigma, message, bracket, converged, index`` and
-``solution_row``, the row of ``event_solutions`` or ``null``).  Non-finite
+with ``kind, eta, sigma, message, bracket, converged, index``,
+``solution_row`` (the row of ``event_solutions`` or ``null``), ``discrete``,
+``eta_error`` and ``sigma_error``; files without the last three read as
+discrete events without error bars).  Non-finite
 floats, which strict JSON cannot hold, are written as ``{"$float": "inf"}``
 (also ``"-inf"``, ``"nan"``).  Tuples in the metadata come back as lists.
 """
@@ -82,6 +84,14 @@ class Event:
         The equilibrium at the event (a converged solution), if any.
     index : int
         Index of the branch point preceding the event (-1 if not applicable).
+    discrete : bool
+        True for an event of the discrete (N-mode) problem, located on it to
+        ``bracket``; False for an event of the continuum problem.
+    eta_error, sigma_error : float
+        Bounds on the distance of ``eta`` and ``sigma`` from the continuum
+        event (NaN where no estimate was made; a discrete event that has no
+        continuum counterpart, such as the N-mode loss of ellipticity, has
+        none).
     """
 
     kind: str
@@ -92,6 +102,9 @@ class Event:
     converged: bool = False
     a: np.ndarray | None = None
     index: int = -1
+    discrete: bool = True
+    eta_error: float = math.nan
+    sigma_error: float = math.nan
 
     def __post_init__(self):
         self.eta = float(self.eta)
@@ -99,6 +112,9 @@ class Event:
         self.bracket = (float(self.bracket[0]), float(self.bracket[1]))
         self.converged = bool(self.converged)
         self.index = int(self.index)
+        self.discrete = bool(self.discrete)
+        self.eta_error = float(self.eta_error)
+        self.sigma_error = float(self.sigma_error)
         if self.a is not None:
             self.a = np.array(self.a, dtype=float)
 
@@ -110,13 +126,16 @@ class Event:
         return (self.kind == other.kind and _same_float(self.eta, other.eta)
                 and _same_float(self.sigma, other.sigma) and self.message == other.message
                 and all(map(_same_float, self.bracket, other.bracket))
-                and self.converged == other.converged and self.index == other.index and same_a)
+                and self.converged == other.converged and self.index == other.index and same_a
+                and self.discrete == other.discrete and _same_float(self.eta_error, other.eta_error)
+                and _same_float(self.sigma_error, other.sigma_error))
 
     def mirrored(self, symmetry):
         """The event on the mirrored (-eta) branch; see :meth:`Branch.mirrored`."""
         a = None if self.a is None else np.asarray(symmetry(self.a), dtype=float)
         return Event(self.kind, -self.eta, self.sigma, self.message,
-                     (-self.bracket[1], -self.bracket[0]), self.converged, a, self.index)
+                     (-self.bracket[1], -self.bracket[0]), self.converged, a, self.index,
+                     self.discrete, self.eta_error, self.sigma_error)
 
 
 @dataclass(eq=False)
@@ -281,7 +300,8 @@ class Branch:
                 rows.append(e.a)
             events.append({"kind": e.kind, "eta": e.eta, "sigma": e.sigma, "message": e.message,
                            "bracket": list(e.bracket), "converged": e.converged,
-                           "index": e.index, "solution_row": row})
+                           "index": e.index, "solution_row": row, "discrete": e.discrete,
+                           "eta_error": e.eta_error, "sigma_error": e.sigma_error})
         n = self.solutions.shape[1]
         arrays["event_solutions"] = (np.array(rows, dtype=float).reshape(len(rows), n)
                                      if rows else np.zeros((0, n)))
@@ -343,7 +363,8 @@ class Branch:
             rows = data["event_solutions"]
             events = [Event(e["kind"], e["eta"], e["sigma"], e["message"], tuple(e["bracket"]),
                             e["converged"], None if e["solution_row"] is None else rows[e["solution_row"]],
-                            e["index"]) for e in header["events"]]
+                            e["index"], e.get("discrete", True), e.get("eta_error", math.nan),
+                            e.get("sigma_error", math.nan)) for e in header["events"]]
             return cls(*(data[k] for k in _ARRAY_KEYS),
                        event_values={k: data[f"event_value_{i}"] for i, k in enumerate(kinds)},
                        events=events, metadata=header["metadata"], status=header["status"],

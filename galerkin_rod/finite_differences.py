@@ -526,10 +526,9 @@ class FiniteDifferenceRod:
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
                direction=+1, progress=None, **changes):
         """Pseudo-arclength branch from sigma_c; see :meth:`GalerkinRod.branch`."""
-        from .continuation import ContinuationSettings, trace_branch
-        base = ContinuationSettings() if settings is None else settings
-        s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
-        return trace_branch(self, s, direction=direction, progress=progress, stop_at=stop_at)
+        from .continuum import trace_to_continuum_end
+        return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
+                                      progress, **changes)
 
     def newton_banded(self, a0, sigma0, eta, *, tol=1e-10, max_iter=25):
         """Solve ``gradient = 0``, ``amplitude = eta`` by Newton with banded bordered solves.

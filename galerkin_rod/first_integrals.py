@@ -125,6 +125,9 @@ class FirstIntegralRod:
         self.mu0 = self.mode.mu0
         self._v_last = None
         self._delta_last = None
+        self._center_last = None
+        self._partner_last = None
+        self._jacobian_last = None
 
     # -- pointwise pieces ------------------------------------------------------
     def _q_of(self, mu, p, M, sigma, q=None):
@@ -276,29 +279,84 @@ class FirstIntegralRod:
         return float(np.sum(integrand * orb.dxdphi) * (_TWO_PI / self.n_nodes) / self.mode.norm2)
 
     # -- equilibria --------------------------------------------------------------
+    def _turning_q_and_partials(self, m, M, sigma):
+        """At a turning point ``(m, p = 0)``: q from eq. (M) and ``w_mu``, ``d w_mu / dm``.
+
+        Along ``p = 0`` with ``q = q(m)`` from eq. (M), ``dC/dm = w_mu`` (the
+        ``q`` terms cancel because ``w_q = M``) and ``d w_mu/dm = w_mumu -
+        w_muq^2 / w_qq``.
+        """
+        w = self.w
+        q = self._q_of(m, 0.0, M, sigma)
+        d1, d11, d13, d33 = w.partials(m, 0.0, q, sigma, ((0,), (0, 0), (0, 2), (2, 2)))
+        return q, float(d1), float(d11 - d13 * d13 / d33)
+
+    def _newton_1d(self, f_df, x0, lo, hi):
+        """Safeguarded Newton for a root in the bracket ``[lo, hi]`` (None if it leaves it)."""
+        x = x0
+        for _ in range(30):
+            f, df = f_df(x)
+            if not (df != 0 and math.isfinite(f) and math.isfinite(df)):
+                return None
+            dx = f / df
+            x = x - dx
+            if not lo < x < hi:
+                return None
+            if abs(dx) <= 4e-16 * abs(x):
+                return x
+        return None
+
     def center(self, M, sigma, near):
-        """Centre of the orbits: ``d_1 w(mu, 0, q(mu, 0)) = 0`` (dC/dmu at p = 0)."""
+        """Centre of the orbits: ``d_1 w(mu, 0, q(mu, 0)) = 0`` (dC/dmu at p = 0).
+
+        Newton with the analytic derivative from the last centre; Brent's
+        method on an expanding bracket if Newton leaves it.
+        """
+        lo_lim = 1.0 + 0.5 * (near - 1.0)
+        start = self._center_last if self._center_last is not None else near
+        x = self._newton_1d(lambda m: self._turning_q_and_partials(m, M, sigma)[1:], start,
+                            lo_lim, 2.0 * near + 1.0)
+        if x is not None:
+            self._center_last = x
+            return x
         f = lambda m: float(self.w.partial(m, 0.0, self._q_of(m, 0.0, M, sigma), sigma, (0,)))
         d = 1e-3 * near
         for _ in range(40):
-            lo, hi = max(near - d, 1.0 + 0.5 * (near - 1.0)), near + d
+            lo, hi = max(near - d, lo_lim), near + d
             if f(lo) * f(hi) < 0:
-                return brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
+                self._center_last = brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
+                return self._center_last
             d *= 2.0
         raise FirstIntegralError(f"no orbit centre near mu = {near!r} for M = {M!r}, sigma = {sigma!r}")
 
     def partner(self, mu_min, M, sigma):
-        """The turning point ``mu_max > mu_min`` on the same level set of (C)."""
+        """The turning point ``mu_max > mu_min`` on the same level set of (C).
+
+        Newton on ``C(m) = C(mu_min)`` (``dC/dm = w_mu`` at ``p = 0``) from the
+        last partner or the mirror image of ``mu_min``; Brent's method on an
+        expanding bracket if Newton leaves ``(centre, infinity)``.
+        """
         mc = self.center(M, sigma, self.mu0)
         if not mu_min < mc:
             raise FirstIntegralError(f"mu_min = {mu_min!r} is not below the orbit centre {mc!r}")
         C = self.turning_value(mu_min, M, sigma)
+
+        def f_df(m):
+            q, d1, _ = self._turning_q_and_partials(m, M, sigma)
+            return float(self._H(m, 0.0, q, M, sigma) - C), d1
+
+        start = self._partner_last if (self._partner_last or 0.0) > mc else 2.0 * mc - mu_min
+        x = self._newton_1d(f_df, start, mc + 1e-12 * mc, math.inf)
+        if x is not None:
+            self._partner_last = x
+            return x
         f = lambda m: float(self.turning_value(m, M, sigma) - C)
         d = mc - mu_min
         hi = mc + d
         for _ in range(60):
             if f(hi) * f(mc) < 0:
-                return brentq(f, mc, hi, xtol=1e-15, rtol=1e-15)
+                self._partner_last = brentq(f, mc, hi, xtol=1e-15, rtol=1e-15)
+                return self._partner_last
             hi = mc + 1.5 * (hi - mc)
         raise FirstIntegralError(f"the level set (C) through mu_min = {mu_min!r} does not close")
 
@@ -337,31 +395,66 @@ class FirstIntegralRod:
         """
         z = np.array(guess, dtype=float)
         dz = np.full(3, np.inf)
-        r = np.full(3, np.inf)
+        r, orb = self._residual(z, eta)
+        # Newton with a finite-difference Jacobian, kept between iterations (and between
+        # solves) by Broyden's update while it keeps the residual shrinking; a fresh
+        # Jacobian is taken when it stops helping, and only a fresh one may declare the
+        # noise floor of the orbit quadratures reached.
+        J = self._jacobian_last
+        fresh = J is None
+        if fresh:
+            J = self._fd_jacobian(z, r, eta)
         prev = np.inf
         for it in range(max_iter):
-            r, orb = self._residual(z, eta)
-            J = np.empty((3, 3))
-            for j in range(3):
-                h = 1e-6 * max(abs(z[j]), 1e-3)
-                zp = z.copy()
-                zp[j] += h
-                J[:, j] = (self._residual(zp, eta)[0] - r) / h
             dz = np.linalg.solve(J, -r)
-            z = z + dz
-            step = float(np.max(np.abs(dz) / np.maximum(np.abs(z), 1e-3)))
-            # converged, or stagnating at the noise floor of the orbit quadratures
-            if step < tol or (step < 1e-8 and step > 0.3 * prev):
-                r, orb = self._residual(z, eta)
-                if np.max(np.abs(r)) < 1e-9:
-                    self.add_margins(orb)
-                    orb.extra["iterations"] = it + 1
-                    orb.extra["residual"] = r
-                    orb.extra["last_step"] = step
-                    return orb
+            z_new = z + dz
+            step = float(np.max(np.abs(dz) / np.maximum(np.abs(z_new), 1e-3)))
+            try:
+                r_new, orb_new = self._residual(z_new, eta)
+            except FirstIntegralError:
+                if fresh:
+                    raise
+                J, fresh = self._fd_jacobian(z, r, eta), True
+                continue
+            if not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol:
+                J, fresh = self._fd_jacobian(z, r, eta), True      # stale: retry from z
+                continue
+            J = J + np.outer((r_new - r) - J @ dz, dz) / float(dz @ dz)
+            z, r, orb = z_new, r_new, orb_new
+            converged = step < tol or (fresh and step < 1e-8 and step > 0.3 * prev)
+            if step < 1e-8 and step > 0.3 * prev and not fresh and not converged:
+                J, fresh = self._fd_jacobian(z, r, eta), True
+                prev = np.inf
+                continue
+            fresh = False
+            if converged and np.max(np.abs(r)) < 1e-9:
+                self._jacobian_last = J
+                self.add_margins(orb)
+                orb.extra["iterations"] = it + 1
+                orb.extra["residual"] = r
+                orb.extra["last_step"] = step
+                return orb
             prev = step
         raise FirstIntegralError(f"Newton on the first integrals did not converge at eta = {eta!r} "
                                  f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")
+
+    def _fd_jacobian(self, z, r, eta):
+        """Forward-difference Jacobian of :meth:`_residual` at ``z`` (residual ``r`` there)."""
+        J = np.empty((3, 3))
+        for j in range(3):
+            # near the ellipticity limit a forward step can leave the set of smooth orbits:
+            # then step backwards, then shorter
+            for h in (1e-6, -1e-6, 1e-7, -1e-7):
+                h *= max(abs(z[j]), 1e-3)
+                zp = z.copy()
+                zp[j] += h
+                try:
+                    J[:, j] = (self._residual(zp, eta)[0] - r) / h
+                    break
+                except FirstIntegralError:
+                    if h < 0 and abs(h) < 1e-6 * max(abs(z[j]), 1e-3):
+                        raise
+        return J
 
     def guess_small_amplitude(self, eta, beta2=0.0):
         """Guess ``(mu_min, M, sigma)`` from the critical mode: xi ~ eta sin 2 pi x."""

@@ -1018,8 +1018,12 @@ class GalerkinRod:
             override it.
         stop_at : tuple of str
             Event kinds that end the branch (default: the ``ellipticity``
-            event, past which the continuum problem is ill-posed).  Use
-            ``()`` to continue the discrete problem beyond it.
+            event, past which the continuum problem is ill-posed).  With
+            ``"ellipticity"`` the branch ends at the *continuum* limit, located
+            by :func:`galerkin_rod.continuum.end_at_continuum` (an event with
+            ``discrete=False`` and error bars); the N-mode problem's own event
+            is kept with ``discrete=True``.  Use ``()`` to continue the
+            discrete problem beyond it.
         direction : {+1, -1}
             Half-branch (sign of eta).
         progress : callable(step, eta, sigma), optional
@@ -1030,7 +1034,6 @@ class GalerkinRod:
             Events ``bifurcation``, ``crease``, ``ellipticity``, ``fold``,
             ``stability``, ``stop``; see :func:`galerkin_rod.continuation.trace_branch`.
         """
-        from .continuation import ContinuationSettings, trace_branch
-        base = ContinuationSettings() if settings is None else settings
-        s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
-        return trace_branch(self, s, direction=direction, progress=progress, stop_at=stop_at)
+        from .continuum import trace_to_continuum_end
+        return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
+                                      progress, **changes)

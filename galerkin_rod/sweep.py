@@ -510,8 +510,8 @@ class BranchSummary:
     ``first``
         :data:`FIRST_CREASE` (1) if the crease event (apical or basal fibre
         stretch reaching zero) comes before the ellipticity event along the
-        branch from sigma_c, :data:`FIRST_ELLIPTICITY` (2) if the ellipticity
-        limit comes first, :data:`FIRST_NONE` (0) if the branch completed
+        branch from sigma_c, :data:`FIRST_ELLIPTICITY` (2) if the continuum
+        ellipticity limit (:func:`galerkin_rod.continuum.end_at_continuum`) comes first, :data:`FIRST_NONE` (0) if the branch completed
         (``eta_max`` or ``max_steps``) without meeting either.
     ``eta_crease``, ``sigma_crease``, ``eta_ellipticity``, ``sigma_ellipticity``
         The located events (NaN if absent or not converged).
@@ -560,7 +560,9 @@ class BranchSummary:
             raise ValueError(f"sigma_c = {sc!r} is outside sigma_bounds = {tuple(bounds)!r}: "
                              "no branch to trace in that range")
         b = GalerkinRod(params, self.n_modes, surface=self.surface).branch(**self.branch_kwargs)
-        events = [e for e in b.events if e.kind in ("crease", "ellipticity")]
+        # the continuum end of the branch, not the N-mode problem's ellipticity event
+        events = [e for e in b.events if e.kind == "crease"
+                  or (e.kind == "ellipticity" and not e.discrete)]
         if not events and b.status != "completed":
             raise RuntimeError(f"branch failed before any crease/ellipticity event: "
                                f"{b.stop_reason}")

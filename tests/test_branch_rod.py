@@ -58,23 +58,68 @@ def test_equilibrium_errors(rod):
     assert exc.value.status and exc.value.eta > 0.1
 
 
+#: The continuum ellipticity limit of the canonical case by the validation's own route
+#: (validation/events_continuum.py: first-integral orbits bisected on existence, m^2 fitted by
+#: polynomials in a 6e-5 window; its bar, 4.9e-7, leaves out the m^2 log m term of the expansion,
+#: docs/continuum.md), and the amplitudes the first-integral route still solves at.
+ETA_E_VALIDATION, SIGMA_E_VALIDATION = 0.1165927, 0.2454481
+
+
+def _discrete(branch, kind="ellipticity"):
+    return [e for e in branch.events_of(kind) if e.discrete]
+
+
+def _continuum(branch, kind="ellipticity"):
+    return [e for e in branch.events_of(kind) if not e.discrete]
+
+
 def test_events_on_the_canonical_branch(branch):
     kinds = [e.kind for e in branch.events]
     assert kinds[0] == "bifurcation" and kinds[-1] == "stop"
     assert "crease" in kinds and "ellipticity" in kinds
     crease = branch.events_of("crease")[0]
-    ell = branch.events_of("ellipticity")[0]
+    ell = _discrete(branch)[0]
     for ev in (crease, ell):
         assert ev.converged and ev.bracket[1] - ev.bracket[0] <= 1e-8
     # crease: spectrally accurate already at N = 24 (first-integral value 0.0493791138086)
     assert crease.eta == pytest.approx(0.0493791138086, abs=1e-11)
-    # the branch ends on the located ellipticity event
-    assert branch.status == "completed" and branch.eta[-1] == ell.eta
     assert crease.eta < ell.eta
 
 
+def test_branch_ends_at_the_continuum_limit(rod, branch):
+    """The branch ends at the continuum loss of ellipticity, not at the 24-mode event."""
+    (cont,) = _continuum(branch)
+    ell = _discrete(branch)[0]
+    stop = branch.events[-1]
+    assert branch.status == "completed" and "continuum end" in branch.stop_reason
+    assert stop.eta == cont.eta and stop.sigma == cont.sigma and not stop.discrete
+    # within 3e-6 of the validation's value, with error bars below 1e-6
+    assert abs(cont.eta - ETA_E_VALIDATION) < 3e-6 and abs(cont.sigma - SIGMA_E_VALIDATION) < 3e-6
+    assert 0 < cont.eta_error < 1e-6 and 0 < cont.sigma_error < 1e-6
+    # the N-mode event lies beyond it (eta_N - eta_e ~ 0.27 N^-1.8, docs/branch.md section 2)
+    assert cont.eta + cont.eta_error < ell.eta
+    assert ell.eta - cont.eta == pytest.approx(0.268 * 24 ** -1.8, rel=0.2)
+    # no point beyond the continuum limit is returned; the last smooth orbit is below it
+    assert np.all(np.abs(branch.eta) < cont.eta)
+    end = branch.metadata["continuum_end"]
+    assert end["last_smooth_eta"] < cont.eta - cont.eta_error
+    # a smooth first-integral equilibrium exists at the last marched amplitude
+    fi = FirstIntegralRod(CANONICAL, n_nodes=512)
+    g = fi.walk([0.05, 0.09, 0.11, 0.114, 0.1155, 0.1162])[-1]
+    assert fi.walk([0.1164, end["last_smooth_eta"]], (g.mu_min, g.M, g.sigma))[-1].legendre_margin > 0
+
+
+def test_continuum_end_does_not_depend_on_the_basis():
+    """The same continuum end point from 16, 24 and 40 modes (within the error bars)."""
+    ends = [_continuum(GalerkinRod(CANONICAL, n).branch())[0] for n in (16, 40)]
+    for a in ends:
+        for b in ends:
+            assert abs(a.eta - b.eta) <= a.eta_error + b.eta_error
+            assert abs(a.sigma - b.sigma) <= a.sigma_error + b.sigma_error
+
+
 def test_test_functions_change_sign_at_the_events(rod, branch):
-    ev = branch.events_of("ellipticity")[0]
+    ev = _discrete(branch)[0]
     assert abs(rod.legendre_margin(ev.a, ev.sigma)) < 1e-6
     cr = branch.events_of("crease")[0]
     assert abs(rod.crease_margin(cr.a)) < 1e-9
@@ -119,9 +164,15 @@ def test_rod_branch_round_trip(branch, tmp_path):
 def test_stop_at_event_on_the_step_that_reaches_eta_max(rod):
     """A stop_at event inside the last step (the one reaching eta_max) still ends the branch."""
     b = rod.branch(eta_max=0.1175)     # the step from 0.1159 crosses eta_max and the event (0.11748)
-    assert b.events_of("ellipticity"), [e.kind for e in b.events]
-    ell = b.events_of("ellipticity")[0]
-    assert b.eta[-1] == ell.eta and "stop_at" in b.stop_reason
+    assert _discrete(b), [e.kind for e in b.events]
+    cont = _continuum(b)[0]
+    assert b.events[-1].eta == cont.eta and "continuum end" in b.stop_reason
+
+
+def test_fixed_n_branch_past_the_event_is_the_discrete_problem(rod):
+    """stop_at=() continues the N-mode problem and adds no continuum end (a truncation study)."""
+    b = rod.branch(stop_at=(), eta_max=0.1178)
+    assert not _continuum(b) and _discrete(b) and b.eta[-1] == pytest.approx(0.1178, abs=1e-12)
 
 
 def test_equilibrium_shape(rod):

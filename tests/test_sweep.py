@@ -147,13 +147,14 @@ def test_progress_callable_and_text_bar():
 
 def test_branch_summary_matches_the_first_integral_crease():
     """Canonical branch: the crease (first integrals: eta = 0.0493791138086) comes before
-    the ellipticity limit (Galerkin N=16: eta = 0.118461, docs/galerkin.md)."""
+    the continuum ellipticity limit (validation: eta = 0.1165927, sigma = 0.2454481)."""
     r = sweep(branch_summary_of, {"eps": 0.1, "alpha": 0.2, "gamma": [5.0]})
     row = dict(zip(BRANCH_SUMMARY_FIELDS, r.values[0]))
     assert row["first"] == FIRST_CREASE and row["completed"] == 1.0 and row["located"] == 1.0
     assert abs(row["eta_crease"] - 0.0493791138086) < 1e-8
     assert abs(row["sigma_crease"] - 0.2665310956264) < 1e-8
-    assert abs(row["eta_ellipticity"] - 0.118461) < 1e-6
+    assert abs(row["eta_ellipticity"] - 0.1165927) < 3e-6
+    assert abs(row["sigma_ellipticity"] - 0.2454481) < 3e-6
     assert row["sigma_ellipticity"] < row["sigma_crease"] < float(sigma_c(0.1, 0.2, 5.0))
 
 

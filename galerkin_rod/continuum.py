@@ -1,0 +1,362 @@
+"""The continuum end of the folded branch: where strong ellipticity is lost.
+
+Along the smooth branch the normalised Legendre margin ``m(eta)`` (the
+minimum over the rod of ``det L / (|w_pp| w_qq)``, ``L`` the Legendre matrix
+of w in (mu', theta'), :meth:`galerkin_rod.energy.EnergyDensity.legendre_margin`)
+decreases to zero at the amplitude ``eta_e``; no smooth equilibrium exists
+beyond it, so the continuum branch ends there.  In the first-integral picture
+(section 2.5, eqs. (M), (C)) the orbit of the equilibrium runs into a saddle of
+the level function of (C) at ``eta_e``: ``mu'`` develops a corner, which is why
+any modal discretisation converges only algebraically at the end
+(``docs/branch.md``, section 2) and why a fixed-N event is not the continuum's.
+
+How :func:`ellipticity_limit` finds ``eta_e`` (``docs/continuum.md``):
+
+1. equilibria of the continuum problem are computed by the first-integral route
+   (:class:`galerkin_rod.first_integrals.FirstIntegralRod`, spectrally accurate
+   while ``m > 0``), seeded from any converged equilibrium below the limit;
+2. they are placed at geometrically shrinking distances from the current
+   estimate of ``eta_e`` (each step halves the distance predicted by a linear
+   fit of ``m^2``), until ``m < m_stop``;
+3. near a saddle passage the branch depends on ``y = m^2`` (the distance of the
+   orbit's level from the saddle level) through powers of ``m`` and
+   ``y log y`` terms; ``eta(y)`` and ``sigma(y)`` are fitted with several such
+   expansions on the last points, each evaluated at ``y = 0``;
+4. the estimate is the median over the fits; the error bar is the largest
+   deviation of a fit from it plus the change of the estimate between two node
+   counts of the orbit quadrature.
+
+The route shares with the Galerkin discretisation only the energy density.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from dataclasses import replace as dataclasses_replace
+
+import numpy as np
+
+from .first_integrals import FirstIntegralError, FirstIntegralRod
+
+__all__ = ["EllipticityLimit", "ellipticity_limit", "end_at_continuum"]
+
+#: The march stops once the Legendre margin is below this (the orbit's corner is then
+#: resolved by 384-512 nodes, and the fits' abscissae reach y = 2e-4).
+M_STOP = 0.015
+
+#: Change of the estimate between two node counts below which the quadrature is taken as
+#: resolved, and the largest node count tried.
+QUADRATURE_TOL = 5e-7
+MAX_NODES = 1536
+
+#: Numbers of last marched points the expansions are fitted on.
+WINDOWS = (6, 7, 8, 9, 10)
+
+# Expansions of eta(m) and sigma(m) near the limit.  The orbit passes a saddle of the level
+# function of (C) at level distance delta ~ m^2 (1 + O(m)); integrals over such an orbit are
+# analytic in delta plus delta^k log|delta| terms, so eta = eta_e + c m^2 + d m^2 log m + O(m^3, m^3 log m).
+_MODELS = {
+    "m2,m2L,m3": lambda m, L: [m**2, m**2 * L, m**3],
+    "m2,m2L,m3,m3L": lambda m, L: [m**2, m**2 * L, m**3, m**3 * L],
+    "m2,m2L,m3,m4": lambda m, L: [m**2, m**2 * L, m**3, m**4],
+    "m2,m2L,m4,m4L": lambda m, L: [m**2, m**2 * L, m**4, m**4 * L],
+}
+
+
+@dataclass(frozen=True)
+class EllipticityLimit:
+    """Continuum location of the loss of strong ellipticity (end of the smooth branch).
+
+    Attributes
+    ----------
+    eta, sigma : float
+        Amplitude (``<u, u_c>/<u_c, u_c>``) and imbalance (eq. (wtot)) at the limit.
+    eta_error, sigma_error : float
+        Error bars (spread of the extrapolations plus the change with the node count).
+    reason : str
+        What happens there, in words.
+    last_orbit_eta, last_margin : float
+        The closest smooth equilibrium computed and its Legendre margin.
+    n_solves : int
+        First-integral equilibria computed.
+    details : dict
+        The marched points and every fit (for plots and audits).
+    """
+
+    eta: float
+    sigma: float
+    eta_error: float
+    sigma_error: float
+    reason: str
+    last_orbit_eta: float
+    last_margin: float
+    n_solves: int
+    details: dict = field(default_factory=dict, repr=False, compare=False)
+
+
+def _fits(m, eta, sigma, windows):
+    """Every model fitted on each window of the last points; values at m = 0."""
+    out = {}
+    L = np.log(m)
+    for name, cols in _MODELS.items():
+        for n in windows:
+            if n > m.size or n < len(cols(m[:1], L[:1])) + 2:
+                continue
+            A = np.column_stack([np.ones(n)] + cols(m[-n:], L[-n:]))
+            ce = np.linalg.lstsq(A, eta[-n:], rcond=None)[0]
+            cs = np.linalg.lstsq(A, sigma[-n:], rcond=None)[0]
+            out[f"{name}/last{n}"] = (float(ce[0]), float(cs[0]))
+    return out
+
+
+def _march(rod, eta0, guess, m_stop, max_solves):
+    """First-integral equilibria from eta0 towards the limit (see the module docstring)."""
+    orb = rod.solve(eta0, guess)
+    pts = [(eta0, orb)]
+    target = None
+    while orb.legendre_margin > m_stop and len(pts) < max_solves:
+        if len(pts) == 1:
+            # no slope yet: m^2 ~ k (eta_e - eta) with k unknown; a small first step
+            target = eta0 * (1.0 + 0.02)
+        else:
+            (e1, o1), (e2, o2) = pts[-2], pts[-1]
+            y1, y2 = o1.legendre_margin ** 2, o2.legendre_margin ** 2
+            est = e2 + y2 * (e2 - e1) / (y1 - y2) if y1 > y2 else e2 + 2.0 * (e2 - e1)
+            target = e2 + 0.5 * (est - e2)
+        (ep, op) = pts[-1]
+        g = (op.mu_min, op.M, op.sigma)
+        if len(pts) >= 2:              # linear predictor in eta
+            (eq, oq) = pts[-2]
+            zq = np.array([oq.mu_min, oq.M, oq.sigma])
+            zp = np.array(g)
+            g = tuple(zp + (zp - zq) * (target - ep) / (ep - eq))
+        try:
+            orb = rod.solve(target, g)
+        except FirstIntegralError:
+            # too close: halve the step once, else stop with what we have
+            target = ep + 0.5 * (target - ep)
+            try:
+                orb = rod.solve(target, (op.mu_min, op.M, op.sigma))
+            except FirstIntegralError:
+                break
+        if not orb.legendre_margin > 0:
+            break
+        pts.append((target, orb))
+    return pts
+
+
+def ellipticity_limit(params, eta0, guess, *, n_nodes=(384, 512), m_stop=M_STOP, windows=WINDOWS,
+                      max_solves=30, surface="truncated"):
+    """Continuum amplitude and imbalance where the smooth branch ends (loss of ellipticity).
+
+    Parameters
+    ----------
+    params : Params
+    eta0 : float
+        An amplitude below the limit where ``guess`` is a good start (a
+        Legendre margin of 0.1-0.3 there keeps the march short).
+    guess : tuple or callable
+        ``(mu_min, M, sigma)`` for :meth:`FirstIntegralRod.solve` at ``eta0``
+        (e.g. :meth:`FirstIntegralRod.guess_from_fields` of a Galerkin
+        equilibrium), or a callable ``rod -> guess``.
+    n_nodes : pair of int
+        Node counts of the orbit quadrature: the march runs at the first, the
+        fitted points are solved again at the second (and at 1.5 times more
+        nodes while the estimate changes by more than ``QUADRATURE_TOL``, up to
+        ``MAX_NODES``); the last change enters the error bar.
+    m_stop : float
+        Legendre margin at which the march stops.
+    windows : tuple of int
+        Numbers of last points each expansion is fitted on.
+
+    Returns
+    -------
+    EllipticityLimit
+
+    Raises
+    ------
+    FirstIntegralError
+        If no smooth equilibrium is found at ``eta0`` from ``guess``, or the
+        march does not get close enough to the limit to extrapolate.
+    """
+    coarse_n, fine_n = n_nodes
+    rod = FirstIntegralRod(params, surface=surface, n_nodes=coarse_n)
+    g = guess(rod) if callable(guess) else guess
+    pts = _march(rod, eta0, g, m_stop, max_solves)
+    need = max(windows)
+    if len(pts) < need or pts[-1][1].legendre_margin > 2.0 * m_stop:
+        raise FirstIntegralError(
+            f"the march towards the ellipticity limit stopped at eta = {pts[-1][0]:.10g} with "
+            f"Legendre margin {pts[-1][1].legendre_margin:.3g} after {len(pts)} equilibria "
+            f"(need a margin below {2 * m_stop:.3g} and {need} equilibria to extrapolate)")
+    window = pts[-max(windows):]
+
+    def fitted(P):
+        m = np.array([o.legendre_margin for _, o in P])
+        eta = np.array([e for e, _ in P])
+        sig = np.array([o.sigma for _, o in P])
+        return _fits(m, eta, sig, windows)
+
+    def medians(fits):
+        return (float(np.median([v[0] for v in fits.values()])),
+                float(np.median([v[1] for v in fits.values()])))
+
+    # the quadrature error: the fitted points again on finer node sets, until the estimate
+    # changes by less than QUADRATURE_TOL (or the finest set is reached)
+    fits_c = fitted(window)
+    counts = [coarse_n]
+    n = fine_n
+    while True:
+        fine_rod = FirstIntegralRod(params, surface=surface, n_nodes=n)
+        fine_rod._jacobian_last = rod._jacobian_last   # the same equations, a finer quadrature
+        fine = []
+        for e, o in window:
+            try:
+                fine.append((e, fine_rod.solve(e, (o.mu_min, o.M, o.sigma))))
+            except FirstIntegralError:
+                break
+        if len(fine) < len(window):
+            raise FirstIntegralError(f"the {n}-node quadrature failed near the ellipticity limit "
+                                     f"(at eta = {window[len(fine)][0]:.10g})")
+        counts.append(n)
+        fits_f = fitted(fine)
+        (ec, sc), (eta_e, sigma_e) = medians(fits_c), medians(fits_f)
+        if max(abs(eta_e - ec), abs(sigma_e - sc)) < QUADRATURE_TOL or n >= MAX_NODES:
+            break
+        window, fits_c, rod = fine, fits_f, fine_rod
+        n = min(MAX_NODES, (3 * n) // 2 // 2 * 2)
+    ef = np.array([v[0] for v in fits_f.values()])
+    sf = np.array([v[1] for v in fits_f.values()])
+    eta_err = float(np.max(np.abs(ef - eta_e))) + abs(eta_e - ec)
+    sig_err = float(np.max(np.abs(sf - sigma_e))) + abs(sigma_e - sc)
+    last_eta, last = fine[-1]
+    details = {"eta": [e for e, _ in fine], "sigma": [o.sigma for _, o in fine],
+               "margin": [o.legendre_margin for _, o in fine], "n_nodes": counts,
+               "marched": len(pts), "fits": fits_f, "fits_coarse": fits_c}
+    reason = ("strong ellipticity is lost: the Legendre matrix of w in (mu', theta') becomes "
+              f"singular (margin ~ sqrt(eta_e - eta); last smooth equilibrium at eta = {last_eta:.8f}, "
+              f"margin {last.legendre_margin:.3f}); no smooth equilibrium exists beyond")
+    return EllipticityLimit(eta_e, sigma_e, eta_err, sig_err, reason, float(last_eta),
+                            float(last.legendre_margin), len(pts) + (len(counts) - 1) * len(window), details)
+
+
+#: Legendre margins of the branch points tried, in order, as seeds of the continuum march
+#: (a point with a margin near 0.2 is close to the limit yet well resolved by a modest basis).
+SEED_MARGINS = (0.15, 0.3, 0.5)
+
+
+def _seeds(branch, upto):
+    """Indices of branch points to seed the continuum march from, best first."""
+    margin = branch.event_values.get("ellipticity")
+    if margin is None:
+        return []
+    out = []
+    for lo in SEED_MARGINS:
+        idx = [i for i in range(1, min(upto, len(branch) - 1) + 1) if margin[i] >= lo]
+        if idx and idx[-1] not in out:
+            out.append(idx[-1])
+    return out
+
+
+def end_at_continuum(d, branch):
+    """End ``branch`` (traced on the discretisation ``d``) at the continuum ellipticity limit.
+
+    If the traced branch has a discrete ``ellipticity`` event (the N-mode
+    problem loses strong ellipticity), the continuum limit is located by
+    :func:`ellipticity_limit` from a resolved point of the branch, and
+
+    * the points and events beyond the continuum limit, which have no
+      continuum solution behind them, are removed;
+    * an ``ellipticity`` event with ``discrete=False`` and error bars
+      ``eta_error``/``sigma_error`` is added, and the ``stop`` event moves
+      to it;
+    * the discrete event stays, with ``discrete=True`` and a message that
+      says it is the N-mode problem's (``branch.metadata["continuum_end"]``
+      records the continuum location and how it was found).
+
+    If the limit cannot be located, the branch is returned with status
+    ``"unresolved"`` and the reason; if the N-mode problem loses ellipticity
+    before the continuum does (a basis too small), the status is
+    ``"unresolved"`` as well.  ``d`` must provide ``params``, ``surface`` and
+    ``fields(a)`` (with ``mu``, ``mu_x``, ``theta_x``).
+
+    Returns
+    -------
+    Branch
+        A new branch (the input is not modified).
+    """
+    from .branch import Branch, Event
+    disc = [e for e in branch.events if e.kind == "ellipticity" and e.discrete]
+    if not disc:
+        return branch
+    disc = disc[0]
+    sign = 1.0 if disc.eta >= 0 else -1.0
+    n_modes = branch.metadata.get("n_modes")
+    label = f"the {n_modes}-mode problem" if n_modes else "the discrete problem"
+    disc_msg = (f"{label} loses strong ellipticity here (located to its bracket on the discrete "
+                f"problem); not a continuum event: see the continuum 'ellipticity' event")
+    lim, failures = None, []
+    for i in _seeds(branch, disc.index):
+        f = d.fields(branch.solutions[i])
+        sig = float(branch.sigma[i])
+        try:
+            lim = ellipticity_limit(d.params, abs(float(branch.eta[i])),
+                                    lambda fi, f=f, sig=sig: fi.guess_from_fields(
+                                        f.mu, f.mu_x, f.theta_x, sig), surface=d.surface)
+            break
+        except FirstIntegralError as exc:
+            failures.append(f"seed eta = {branch.eta[i]:.6g}: {exc}")
+    events = [e for e in branch.events if e.kind != "stop"]
+    relabelled = dataclasses_replace(disc, message=disc_msg)
+    events = [relabelled if e is disc else e for e in events]
+    if lim is None:
+        why = ("the continuum end of the branch (loss of strong ellipticity) could not be located"
+               + (": " + "; ".join(failures) if failures else ": no resolved branch point to start from"))
+        stop = dataclasses_replace([e for e in branch.events if e.kind == "stop"][-1], message=why,
+                                   converged=False)
+        return Branch(branch.sigma, branch.eta, branch.solutions, branch.n_negative, branch.stable,
+                      branch.event_values, events + [stop], dict(branch.metadata), "unresolved", why)
+    eta_e = sign * lim.eta
+    cont = Event("ellipticity", eta_e, lim.sigma, lim.reason,
+                 (eta_e - lim.eta_error, eta_e + lim.eta_error), True, None, -1, False,
+                 lim.eta_error, lim.sigma_error)
+    meta = dict(branch.metadata, continuum_end={
+        "eta": eta_e, "sigma": lim.sigma, "eta_error": lim.eta_error, "sigma_error": lim.sigma_error,
+        "last_smooth_eta": sign * lim.last_orbit_eta, "last_margin": lim.last_margin,
+        "first_integral_solves": lim.n_solves, "method": "continuum.ellipticity_limit"})
+    eta = np.abs(branch.eta)
+    if abs(disc.eta) < lim.eta:
+        # the N-mode problem stops before the continuum does: its branch is incomplete
+        why = (f"{label} loses strong ellipticity at eta = {disc.eta:.8f}, before the continuum "
+               f"limit eta = {eta_e:.8f} +- {lim.eta_error:.1e}: the basis is too small to "
+               "reach the end of the branch")
+        stop = Event("stop", eta_e, lim.sigma, why, cont.bracket, False, None, len(branch) - 1,
+                     False, lim.eta_error, lim.sigma_error)
+        return Branch(branch.sigma, branch.eta, branch.solutions, branch.n_negative, branch.stable,
+                      branch.event_values, events + [cont, stop], meta, "unresolved", why)
+    below = eta < lim.eta
+    k = int(np.argmin(below)) if not below.all() else len(branch)   # first point at or past the limit
+    events = [e for e in events if e is relabelled or (abs(e.eta) < lim.eta and e.index < k)]
+    events.insert(events.index(relabelled), cont)
+    why = (f"reached the continuum end of the branch: {lim.reason}; eta = {eta_e:.9f} +- "
+           f"{lim.eta_error:.1e}, sigma = {lim.sigma:.9f} +- {lim.sigma_error:.1e}")
+    stop = Event("stop", eta_e, lim.sigma, why, cont.bracket, True, None, k - 1, False,
+                 lim.eta_error, lim.sigma_error)
+    return Branch(branch.sigma[:k], branch.eta[:k], branch.solutions[:k], branch.n_negative[:k],
+                  branch.stable[:k], {key: v[:k] for key, v in branch.event_values.items()},
+                  events + [stop], meta, branch.status, why)
+
+
+def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
+                           direction=+1, progress=None, **changes):
+    """The ``branch()`` of every discretisation: trace, then end at the continuum limit.
+
+    Pseudo-arclength continuation (:func:`galerkin_rod.continuation.trace_branch`)
+    on ``d`` with ``settings`` (``eta_max``, ``max_steps`` and ``changes``
+    override it); with ``"ellipticity"`` in ``stop_at`` the result goes
+    through :func:`end_at_continuum`.  See :meth:`GalerkinRod.branch`.
+    """
+    from .continuation import ContinuationSettings, trace_branch
+    base = ContinuationSettings() if settings is None else settings
+    s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
+    br = trace_branch(d, s, direction=direction, progress=progress, stop_at=stop_at)
+    return end_at_continuum(d, br) if "ellipticity" in tuple(stop_at) else br
