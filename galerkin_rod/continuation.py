@@ -401,6 +401,12 @@ def _bordered(H, col, row, corner):
     return J
 
 
+def residual_scale(d):
+    """``d.residual_scale`` (the scale of its gradient; 1 if it has none): tolerances on the
+    gradient are multiplied by it (see :attr:`galerkin_rod.galerkin.GalerkinRod.residual_scale`)."""
+    return float(getattr(d, "residual_scale", 1.0))
+
+
 def _amplitude_vector(d):
     """``d.amplitude_vector`` as an array (an attribute or a zero-argument method)."""
     ell = d.amplitude_vector
@@ -446,6 +452,7 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
         If ``a0`` does not have shape ``(d.size,)`` or a guess is not finite.
     """
     n = int(d.size)
+    tol = tol * residual_scale(d)
     a0 = np.array(a0, dtype=float)
     if a0.shape != (n,):
         raise ValueError(f"a0 has shape {a0.shape}; expected ({n},) = (d.size,)")
@@ -536,6 +543,7 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     import scipy.linalg
 
     A0, sigma0, etas = batch_targets(d, A0, sigma0, etas)
+    tol = tol * residual_scale(d)
     T, n = A0.shape
     ell = _amplitude_vector(d)
     Z = np.empty((T, n + 1))
@@ -824,7 +832,7 @@ class _Tracer:
             return np.vstack([np.column_stack([self.hess(z[:n], z[n]), self.gsig(z[:n])]), row])
 
         guess = _hermite(theta, lo, hi, lambda t: length * t / float(row @ t))
-        z, _, reason, _, _ = _newton(residual, jacobian, guess, self.s.newton_tol,
+        z, _, reason, _, _ = _newton(residual, jacobian, guess, self.s.newton_tol * residual_scale(self.d),
                                      2 * self.s.newton_max_iter, polish=True)
         if z is None:
             return None, reason
@@ -1072,7 +1080,7 @@ def _start(tr, sigma_c):
                          "eta cannot parametrise the bifurcated branch")
     c = c / amp
     g0 = float(np.max(np.abs(np.asarray(d.gradient(zero, sigma_c), float))))
-    if not g0 <= tr.s.newton_tol:
+    if not g0 <= tr.s.newton_tol * residual_scale(d):
         raise ValueError(f"a = 0 is not an equilibrium at sigma_c = {sigma_c!r} "
                          f"(max |gradient| = {g0:.3g}); trace_branch starts on the trivial branch")
     beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
@@ -1115,7 +1123,8 @@ def _correct(tr, p, prev, ds):
     def jacobian(z):
         return np.vstack([np.column_stack([tr.hess(z[:n], z[n]), tr.gsig(z[:n])]), row])
 
-    z, _, reason, it, _ = _newton(residual, jacobian, z0 + ds * t, s.newton_tol, s.newton_max_iter,
+    z, _, reason, it, _ = _newton(residual, jacobian, z0 + ds * t, s.newton_tol * residual_scale(tr.d),
+                                  s.newton_max_iter,
                                   polish=True)
     if z is None:
         return None, reason

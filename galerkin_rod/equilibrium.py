@@ -46,6 +46,10 @@ class Equilibrium:
         Newton iterations of the final solve.
     residual : float
         ``max |gradient|`` at the solution.
+    sigma_error : float
+        Bound on the distance of ``sigma`` from the continuum value (property).
+    n_modes : int or None
+        Basis size of the solution (property).
     """
 
     sigma: float
@@ -54,6 +58,33 @@ class Equilibrium:
     iterations: int
     residual: float
     model: object = field(repr=False)
+    error: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def sigma_error(self):
+        """Bound on ``|sigma - sigma_continuum|`` (units of eq. (wtot)).
+
+        Set by :func:`galerkin_rod.resolution.resolved_equilibria` (a tolerance
+        chose the basis); for an equilibrium of a fixed basis it is computed on
+        first access from the basis twice as large
+        (:func:`galerkin_rod.resolution.fixed_n_error`).  NaN if the model
+        cannot estimate it.
+        """
+        e = self.error
+        if callable(e):
+            e = float(e(self.eta))
+            object.__setattr__(self, "error", e)
+        return math.nan if e is None else float(e)
+
+    @property
+    def n_modes(self):
+        """Number of modes of the basis this equilibrium was solved on (None if not modal)."""
+        return getattr(self.model, "n_modes", None)
+
+    def with_error(self, error):
+        """The same equilibrium with ``sigma_error = error`` (a float or a lazy callable)."""
+        return Equilibrium(self.sigma, self.eta, self.a, self.iterations, self.residual,
+                           self.model, error)
 
     def fields(self, x):
         """``RodFields(x, mu, mu_x, theta, theta_x)`` at points ``x`` in [0, 1]."""

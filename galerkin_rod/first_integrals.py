@@ -421,19 +421,20 @@ class FirstIntegralRod:
                 continue
             J = J + np.outer((r_new - r) - J @ dz, dz) / float(dz @ dz)
             z, r, orb = z_new, r_new, orb_new
-            converged = step < tol or (fresh and step < 1e-8 and step > 0.3 * prev)
-            if step < 1e-8 and step > 0.3 * prev and not fresh and not converged:
-                J, fresh = self._fd_jacobian(z, r, eta), True
-                prev = np.inf
-                continue
-            fresh = False
-            if converged and np.max(np.abs(r)) < 1e-9:
+            stagnating = step < 1e-8 and step > 0.3 * prev
+            small_residual = np.max(np.abs(r)) < 1e-9
+            if (step < tol or (fresh and stagnating)) and small_residual:
                 self._jacobian_last = J
                 self.add_margins(orb)
                 orb.extra["iterations"] = it + 1
                 orb.extra["residual"] = r
                 orb.extra["last_step"] = step
                 return orb
+            if (stagnating or step < tol) and not fresh:
+                # slow Broyden steps near the solution: a fresh Jacobian decides
+                J, fresh, prev = self._fd_jacobian(z, r, eta), True, np.inf
+                continue
+            fresh = False
             prev = step
         raise FirstIntegralError(f"Newton on the first integrals did not converge at eta = {eta!r} "
                                  f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")

@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import NamedTuple
 
+import math
+
 import numpy as np
 import scipy.linalg
 from scipy.linalg.lapack import dgesv as _dgesv, dpotrf as _dpotrf
@@ -66,6 +68,10 @@ __all__ = [
 #: continuum solution loses smoothness and 1e-9 needs N = 40 (eta = 0.11) and
 #: 64 (eta = 0.115) (validation/branch_convergence.py, docs/branch.md).
 DEFAULT_N_MODES = 24
+#: ``max diag (|H0| + |H1|) / (2 pi N)^2`` of the straight-state Hessian in the canonical case
+#: (eps, alpha, gamma) = (0.1, 0.2, 5) (the same for every N to 2 %):
+#: the unit of :attr:`GalerkinRod.residual_scale`.
+CANONICAL_DIAG = 0.0223
 #: ``transform="auto"`` uses the FFT route for ``n_modes >= FFT_CROSSOVER_N``
 #: (measured by benchmarks/bench_transforms.py; see docs/galerkin.md).
 FFT_CROSSOVER_N = 48
@@ -637,7 +643,7 @@ class GalerkinRod:
             Z, res, iters, status = kern.newton_targets(
                 A0, s0, etas, float(self.mu0), ops.B, ops.Bt, ops.w, self.amplitude_vector(),
                 poly._E, *poly._krange, *poly._pqmax, *_split_rows(poly), ops.V, ops.D, ops.Yt,
-                ops.Dt, float(tol), max_iter, polish_steps)
+                ops.Dt, float(tol * self.residual_scale), max_iter, polish_steps)
         except (np.linalg.LinAlgError, _compiled.CompileFailed) as exc:
             if isinstance(exc, _compiled.CompileFailed) and self.compiled is True:
                 raise
@@ -788,6 +794,22 @@ class GalerkinRod:
         H = (np.stack([P0, P1]) @ G.reshape(6, -1)).reshape(2, *G.shape[1:])
         return H[0], H[1]
 
+    @cached_property
+    def residual_scale(self):
+        """Scale of the gradient of this problem relative to the canonical case (item: scale-aware tolerances).
+
+        ``max_k (|H0_kk| + |H1_kk|) / ((2 pi N)^2 CANONICAL_DIAG)``: the largest
+        diagonal entry of the straight-state Hessian (``H0 + sigma H1``), per
+        ``(2 pi N)^2`` (it grows like the square of the highest wavenumber),
+        relative to its canonical value :data:`CANONICAL_DIAG`.  Newton
+        tolerances on the gradient (``newton_tol``, ``tol`` of the correctors)
+        are multiplied by it, so they mean the same at gamma = 1e4 (scale ~
+        7e3) or eps = 1e-3 (scale ~ 4e-4) as in the canonical case (scale 1).
+        """
+        H0, H1 = self._straight_hessians
+        diag = float(np.max(np.abs(np.diag(H0)) + np.abs(np.diag(H1))))
+        return diag / ((2.0 * math.pi * self.n_modes) ** 2 * CANONICAL_DIAG)
+
     def _closed_form_candidate(self):
         """``(sigma, v)`` from eqs. (sigmac) and (K), or None (gamma = 0)."""
         if self.params.gamma == 0.0:
@@ -930,6 +952,23 @@ class GalerkinRod:
         """
         return self._orbit_min(a, lambda mu, p, q: self.density.legendre_margin(mu, p, q, sigma))
 
+    def legendre_margins(self, A, sigmas, refine_below=0.05):
+        """:meth:`legendre_margin` of each row of ``A`` at ``sigmas``, batched.
+
+        The margin is taken on the quadrature grid for all states at once; a
+        state whose grid minimum is below ``refine_below`` gets the continuous
+        minimum of :meth:`legendre_margin` (the grid minimum overstates the true
+        one by at most ``|m''| h^2 / 8``, far below 0.05 on these grids).
+        """
+        A = np.atleast_2d(np.asarray(A, dtype=float))
+        sigmas = np.atleast_1d(np.asarray(sigmas, dtype=float))
+        P0, P1 = self._batch_partials(A)
+        pp, pq, qq = (P0[k] + sigmas * P1[k] for k in (5, 7, 8))
+        m = ((pp * qq - pq * pq) / (np.abs(pp) * qq)).min(axis=0)
+        for t in np.flatnonzero(~(m >= refine_below)):
+            m[t] = self.legendre_margin(A[t], sigmas[t])
+        return m
+
     def event_functions(self):
         """Test functions of the ``crease`` and ``ellipticity`` events (continuation protocol)."""
         return {"crease": self.crease_margin, "ellipticity": self.legendre_margin}
@@ -952,7 +991,7 @@ class GalerkinRod:
         return ser
 
     @single_threaded_blas
-    def equilibrium(self, eta, method="series", **kwargs):
+    def equilibrium(self, eta, method="series", check=True, **kwargs):
         """Equilibrium on the bifurcated branch at the Lyapunov-Schmidt amplitude ``eta``.
 
         ``eta = <u, u_c> / <u_c, u_c>`` with ``u = (mu - mu0, theta)`` and
@@ -961,19 +1000,29 @@ class GalerkinRod:
         Returns
         -------
         Equilibrium
-            ``sigma``, ``eta``, ``a`` and ``mu(x)``, ``theta(x)`` on any grid.
+            ``sigma``, ``eta``, ``a`` and ``mu(x)``, ``theta(x)`` on any grid;
+            ``sigma_error`` (computed on first access) bounds its distance
+            from the continuum answer.
 
         Raises
         ------
         EquilibriumError
-            If Newton fails (status and reason attached).
+            If Newton fails, or (``check=True``) the solution is not a
+            continuum state (status and reason attached).
         """
         from .equilibrium import check_eta
-        return self.equilibria([check_eta(eta)], method=method, **kwargs)[0]
+        return self.equilibria([check_eta(eta)], method=method, check=check, **kwargs)[0]
 
     @single_threaded_blas
-    def equilibria(self, etas, method="series", **kwargs):
-        """Equilibria at several amplitudes (one sign, increasing |eta|).
+    def equilibria(self, etas, method="series", check=True, **kwargs):
+        """Equilibria of this N-mode problem at several amplitudes (one sign, increasing |eta|).
+
+        These are answers of the discrete problem; each carries
+        ``sigma_error``, its distance from the continuum answer, computed on
+        first access from a basis twice as large
+        (:func:`galerkin_rod.resolution.fixed_n_error`).  For continuum answers
+        to a tolerance, with the basis chosen per amplitude, use
+        :func:`galerkin_rod.equilibria` (``tol=...``).
 
         Parameters
         ----------
@@ -987,20 +1036,35 @@ class GalerkinRod:
             ``"march"``: one amplitude march from the pitchfork
             (:func:`galerkin_rod.equilibrium.march_equilibria`; keywords
             ``step``, ``tol``, ``max_iter``).  Both return converged
-            solutions of the same discrete problem.
+            solutions of the same discrete problem.  ``tol`` here is the
+            Newton tolerance on the gradient of this problem.
+        check : bool
+            Refuse (raise :class:`EquilibriumError`, status ``"not_elliptic"``)
+            a solution where strong ellipticity fails somewhere on the rod: it
+            has no continuum solution behind it
+            (:func:`galerkin_rod.resolution.check_continuum`).  ``False`` keeps
+            such discrete solutions (studies of the discrete problem).
 
         Returns
         -------
         list of Equilibrium
         """
+        from .resolution import _FixedNErrors, check_continuum
+        if not isinstance(check, bool):
+            raise TypeError(f"check = {check!r} must be a bool")
         if method == "series":
             from .series import series_equilibria
             order = kwargs.pop("order", None)
-            return series_equilibria(self, etas, series=self.series(order), **kwargs)
-        if method == "march":
+            out = series_equilibria(self, etas, series=self.series(order), **kwargs)
+        elif method == "march":
             from .equilibrium import march_equilibria
-            return march_equilibria(self, etas, **kwargs)
-        raise ValueError(f"method = {method!r} is not one of ('series', 'march')")
+            out = march_equilibria(self, etas, **kwargs)
+        else:
+            raise ValueError(f"method = {method!r} is not one of ('series', 'march')")
+        if check:
+            check_continuum(self, out)
+        errors = _FixedNErrors(self, [q.eta for q in out], [q.sigma for q in out])
+        return [q.with_error(errors) for q in out]
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
                direction=+1, progress=None, **changes):

@@ -195,9 +195,14 @@ def test_fallback_is_never_less_robust_than_the_march():
     p = Params(eps=0.2732122566197932, alpha=0.0, gamma=11.271519385766954)
     rod = GalerkinRod(p, 8)
     assert rod.series().validity() < 0.02
-    a = rod.equilibria([0.01, 0.03])
-    b = rod.equilibria([0.01, 0.03], method="march")
+    # the point at 0.03 is past the loss of ellipticity (Legendre margin -2.6e8): a solution of
+    # the 8-mode problem only, kept with check=False for this study of the discrete problem
+    a = rod.equilibria([0.01, 0.03], check=False)
+    b = rod.equilibria([0.01, 0.03], method="march", check=False)
     assert [abs(x.sigma - y.sigma) < 1e-10 for x, y in zip(a, b)] == [True, True]
+    with pytest.raises(EquilibriumError) as info:      # and is refused as a continuum answer
+        rod.equilibria([0.01, 0.03])
+    assert info.value.status == "not_elliptic" and info.value.eta == 0.03
 
 
 def test_beyond_the_reach_the_remaining_amplitudes_are_marched():
