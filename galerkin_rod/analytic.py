@@ -2,7 +2,15 @@
 
 Everything here broadcasts like a numpy ufunc over ``eps``, ``alpha`` and
 ``gamma`` (arrays of any shapes that broadcast together).  Scalars in give
-Python-float-like numpy scalars out.
+Python-float-like numpy scalars out.  These functions evaluate the formulas
+for any ``eps > 0``; :class:`~galerkin_rod.Params`, the model's parameters,
+bounds ``eps <= 1`` (the rod is a thin-strip expansion).
+
+sigma is everywhere the imbalance of the energy eq. (wtot),
+``(sigma_a - sigma_b) / (sigma_a + sigma_b)`` (``docs/errata.md``, row 28):
+non-negative tensions give ``|sigma| <= 1``, so ``sigma_c >= 1`` means that no
+tissue with non-negative tensions reaches the bifurcation
+(:class:`NoBifurcationWarning`).
 
 The stiffnesses are the second derivatives of the energy density at the
 straight state; :func:`stiffnesses` evaluates them by the closed forms of
@@ -18,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
-from .params import Params, check_array, check_scalar
+from .params import Params, check_array, check_int, check_scalar, sigma_const_eq
 
 __all__ = [
     "mu0",
@@ -34,7 +42,35 @@ __all__ = [
     "KrasEstimate",
     "kras_softening",
     "MESSAL_PMLC2",
+    "NoBifurcationWarning",
+    "no_bifurcation_message",
 ]
+
+
+class NoBifurcationWarning(UserWarning):
+    """sigma_c >= 1: the straight state bifurcates only at tensions of opposite signs.
+
+    With non-negative tensions ``sigma = (sigma_a - sigma_b)/(sigma_a + sigma_b)``
+    lies in [-1, 1]; at ``sigma_c >= 1`` no such tissue reaches the bifurcation
+    (the computation is still valid for the energy eq. (wtot) as a formula).
+    """
+
+
+def no_bifurcation_message(sigma_c):
+    """The words for ``sigma_c >= 1`` (``None`` when ``sigma_c < 1``)."""
+    if not sigma_c >= 1.0:
+        return None
+    return (f"sigma_c = {sigma_c:.6g} >= 1: no bifurcation for non-negative tensions "
+            "(|sigma| = |sigma_a - sigma_b|/(sigma_a + sigma_b) <= 1); the straight state "
+            "buckles only if one tension is negative (docs/errata.md, row 28)")
+
+
+def _warn_no_bifurcation(sigma_c, stacklevel=3):
+    msg = no_bifurcation_message(sigma_c)
+    if msg is not None:
+        import warnings
+        warnings.warn(msg, NoBifurcationWarning, stacklevel=stacklevel)
+
 
 _TWO_PI = 2.0 * math.pi
 
@@ -244,7 +280,7 @@ def mu0_approx(eps, alpha, gamma):
     """Cube-root approximation of eq. (approx_mu0), valid for ``mu0^3 >> 1``.
 
     ``mu0 ~ (4 - 3 alpha)/6 + (gamma / (2 eps))^(1/3)``.  Compare with
-    :func:`mu0` to see its error (``validation/mu0_approx.py``).
+    :func:`mu0` to see its error (``validation/mu0_root.py`` tabulates it).
     """
     eps, alpha, gamma = _checked(eps, alpha, gamma)
     return (4.0 - 3.0 * alpha) / 6.0 + np.cbrt(gamma / (2.0 * eps))
@@ -349,7 +385,7 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
     return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
 
 
-def sigma_c(eps, alpha, gamma):
+def sigma_c(eps, alpha=None, gamma=None):
     """Critical apico-basal imbalance, eq. (sigmac) with omega = 2 pi.
 
     ``sigma_c = sqrt((4 pi^2 C22 + C11) C33) / C13`` with the stiffnesses of
@@ -360,7 +396,8 @@ def sigma_c(eps, alpha, gamma):
     ----------
     eps, alpha, gamma : array_like
         Dimensionless parameters (see :class:`galerkin_rod.Params`), broadcast
-        together.
+        together; or a single :class:`~galerkin_rod.Params` as ``eps`` (like
+        :func:`critical_mode`).
 
     Returns
     -------
@@ -374,7 +411,17 @@ def sigma_c(eps, alpha, gamma):
     --------
     >>> round(float(sigma_c(0.1, 0.2, 5.0)), 4)   # Table 1
     0.2707
+    >>> from galerkin_rod import CANONICAL
+    >>> round(float(sigma_c(CANONICAL)), 4)
+    0.2707
     """
+    if isinstance(eps, Params):
+        if alpha is not None or gamma is not None:
+            raise TypeError("sigma_c(params) takes no alpha or gamma: they are in the Params")
+        return _sigma_c_unchecked(*eps.as_tuple())
+    if alpha is None or gamma is None:
+        raise TypeError("sigma_c needs (eps, alpha, gamma) or one galerkin_rod.Params, "
+                        f"got eps = {eps!r}, alpha = {alpha!r}, gamma = {gamma!r}")
     return _sigma_c_unchecked(*_checked(eps, alpha, gamma))
 
 
@@ -449,13 +496,26 @@ def critical_mode(params):
     ------
     ValueError
         If ``params.gamma == 0``: without surface tension there is no
-        bifurcation (``C13 = 0``).
+        bifurcation (``C13 = 0``, sigma_c is infinite).
+
+    Warns
+    -----
+    NoBifurcationWarning
+        If ``sigma_c >= 1``: non-negative tensions never reach it.
     """
+    cm = _critical_mode(params)
+    _warn_no_bifurcation(cm.sigma_c)
+    return cm
+
+
+def _critical_mode(params):
+    """:func:`critical_mode` without the warning (for callers that say it themselves)."""
     if not isinstance(params, Params):
         raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
     if params.gamma == 0.0:
         raise ValueError("gamma = 0.0 is outside the allowed range (0, inf) for a critical mode: "
-                         "without surface tension the straight state never bifurcates")
+                         "without surface tension the straight state never bifurcates "
+                         "(sigma_c is infinite)")
     eps, alpha, gamma = params.as_tuple()
     S = _stiffnesses_unchecked(eps, alpha, gamma, float(_mu0_unchecked(eps, alpha, gamma)))
     sc = math.sqrt((4.0 * math.pi**2 * S.C22 + S.C11) * S.C33) / S.C13
@@ -496,12 +556,18 @@ def critical_values(params, n=4):
     one in each interval ``(2 k pi, 2 k pi + pi)``.  Each omega gives
     ``sigma = sqrt((omega^2 C22 + C11) C33) / C13`` (eq. (sigmac)).
 
+    Parameters
+    ----------
+    params : Params
+    n : int
+        How many, ``>= 1`` (an integer; ``2.5`` and ``True`` are refused).
+
     Returns
     -------
     list of CriticalValue
         Sorted by ``sigma``; the first is ``sigma_c``.
     """
-    n = int(check_scalar("n", n, lo=1))
+    n = check_int("n", n, lo=1)
     cm = critical_mode(params)
     r = cm.C11 / cm.C22
     vals = []
@@ -543,7 +609,10 @@ class KrasEstimate:
     gamma_ratio_exact : float or None
         ``gamma^t / gamma^h`` from the quartic.
     sigma_h, sigma_t : float
-        Imbalances of eq. (const) for the two tissues (paper: 0.25 and 0).
+        Imbalances of the two tissues in the library's (eq. (wtot)) units,
+        ``(a - b)/(a + b)``: compare them with sigma_c directly.
+    sigma_h_const_eq, sigma_t_const_eq : float
+        The same as eq. (const) prints them (half; paper: 0.25 and 0).
     """
 
     chi: float
@@ -552,6 +621,8 @@ class KrasEstimate:
     ratio_printed: float
     sigma_h: float
     sigma_t: float
+    sigma_h_const_eq: float
+    sigma_t_const_eq: float
     ratio_exact: float | None = None
     gamma_ratio_exact: float | None = None
     healthy: Params | None = None
@@ -602,9 +673,11 @@ def kras_softening(healthy=None, chi=None, tensions=None):
         tension_ratio=tension_ratio,
         ratio_paper_formula=chi**3 * tension_ratio,
         ratio_printed=2.62,
-        sigma_h=0.5 * (data["a_h"] - data["b_h"]) / sum_h,
-        sigma_t=0.5 * (data["a_t"] - data["b_t"]) / sum_t,
+        sigma_h=(data["a_h"] - data["b_h"]) / sum_h,
+        sigma_t=(data["a_t"] - data["b_t"]) / sum_t,
     )
+    est.update(sigma_h_const_eq=float(sigma_const_eq(est["sigma_h"])),
+               sigma_t_const_eq=float(sigma_const_eq(est["sigma_t"])))
     if healthy is not None:
         if not isinstance(healthy, Params):
             raise TypeError("healthy must be a galerkin_rod.Params")

@@ -38,11 +38,13 @@ import dataclasses
 import json
 import math
 import os
+import tempfile
+import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Event", "Branch", "FORMAT_NAME", "FORMAT_VERSION", "EVENT_KINDS"]
+__all__ = ["Event", "Branch", "FORMAT_NAME", "FORMAT_VERSION", "EVENT_KINDS", "STATUSES"]
 
 #: Name and version written into every branch file.
 FORMAT_NAME = "galerkin_rod.branch"
@@ -50,6 +52,11 @@ FORMAT_VERSION = 1
 #: Event kinds produced by the continuation itself; discretizations may add
 #: their own (``"crease"``, ``"ellipticity"``, ...).
 EVENT_KINDS = ("bifurcation", "fold", "stability", "stop")
+#: ``Branch.status`` values: ``"completed"`` (the requested end was reached: ``eta_max``, a
+#: sigma bound or a ``stop_at`` event) and the ways a branch is cut short (``stop_reason``
+#: says where): the step limit, a step below ``ds_min``, a corrector that found no
+#: equilibrium.  Files written before version 0.1.0 may hold ``"failed"``.
+STATUSES = ("completed", "max_steps", "step_too_small", "corrector_failed")
 
 _ARRAY_KEYS = ("sigma", "eta", "solutions", "n_negative", "stable")
 
@@ -141,8 +148,9 @@ class Branch:
         JSON-serialisable description (params, n_modes, surface, settings,
         library version, ...).
     status : str
-        ``"completed"`` (a requested stopping criterion was reached) or
-        ``"failed"`` (numerical failure; see ``stop_reason``).
+        One of :data:`STATUSES`: ``"completed"`` (the requested end was
+        reached) or why the branch was cut short (``"max_steps"``,
+        ``"step_too_small"``, ``"corrector_failed"``; see ``stop_reason``).
     stop_reason : str
         Why the continuation stopped.
 
@@ -263,12 +271,17 @@ class Branch:
     def save(self, path):
         """Write the branch to ``path`` (format ``galerkin_rod.branch`` v1, see module doc).
 
-        The file is written exactly at ``path`` (no ``.npz`` is appended).
+        The file is written exactly at ``path`` (no ``.npz`` is appended), and
+        atomically: into a temporary file in the same directory, then renamed
+        over ``path`` (:func:`os.replace`), so an interrupted save never leaves
+        a truncated branch file and never destroys an older file at ``path``.
 
         Raises
         ------
         ValueError
             If the metadata is not JSON serialisable.
+        OSError
+            If the directory of ``path`` is missing or not writable.
         """
         kinds = list(self.event_values)
         arrays = {k: getattr(self, k) for k in _ARRAY_KEYS}
@@ -292,8 +305,7 @@ class Branch:
             text = json.dumps(_encode(header), allow_nan=False)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"Branch.metadata cannot be saved as JSON: {exc}") from None
-        with open(path, "wb") as fh:
-            np.savez_compressed(fh, header=np.array(text), **arrays)
+        _atomic_write(path, lambda fh: np.savez_compressed(fh, header=np.array(text), **arrays))
 
     @classmethod
     def load(cls, path):
@@ -301,12 +313,20 @@ class Branch:
 
         Raises
         ------
+        FileNotFoundError
+            If there is no file at ``path``.
         ValueError
-            Naming the file and the problem, if it is not a readable ``.npz``
-            (e.g. truncated), is a foreign ``.npz``, has an unsupported format
-            version or lacks entries.
+            Naming the file and the problem: ``"not a branch file"`` if it is
+            not a zip archive (text, random bytes, a pickle), or it is
+            truncated, a foreign ``.npz``, has an unsupported format version
+            or lacks entries.
         """
         where = os.fspath(path)
+        if not os.path.exists(where):
+            raise FileNotFoundError(2, "no branch file", where)
+        if os.path.isfile(where) and not zipfile.is_zipfile(where):
+            raise ValueError(f"{where}: not a branch file (a galerkin_rod branch is a .npz zip "
+                             "archive written by Branch.save)")
         try:
             z = np.load(path, allow_pickle=False)
         except Exception as exc:  # zipfile/zlib/EOF/pickle errors all mean "unreadable"
@@ -350,6 +370,38 @@ class Branch:
                        stop_reason=header["stop_reason"])
         except (KeyError, IndexError, TypeError, ValueError) as exc:
             raise ValueError(f"{where}: inconsistent branch file ({type(exc).__name__}: {exc})") from None
+
+
+def _atomic_write(path, write):
+    """Call ``write(binary file)`` on a temporary file next to ``path``, then rename it to ``path``."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def _umask():
+    """The process umask, read without changing it (``os.umask`` would, for every thread)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    return 0o022
 
 
 # ---------------------------------------------------------------------- JSON

@@ -44,12 +44,12 @@ Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
    needing more than twice that, and is halved (retrying) after a failed
    corrector (damped Newton; a ValueError/ArithmeticError from ``d``, e.g.
    mu <= 0, counts as a failure) or a tangent that turned by more than
-   ``max_tangent_angle``; the branch stops with status ``"failed"`` when
-   ``ds < ds_min``.  A step holding several singular points is bisected
+   ``max_tangent_angle``; the branch stops with status ``"step_too_small"``
+   when ``ds < ds_min``.  A step holding several singular points is bisected
    until they are separated (or closer than ``ds_resolve``).
 6. *Stops*: ``|eta| = eta_max`` (solved at exactly that eta) and ``sigma`` on
    a bound of ``sigma_bounds`` (located to event_tol) end the branch on the
-   boundary; ``max_steps``.
+   boundary; ``max_steps`` ends it early (status ``"max_steps"``).
 
 Events (test function whose sign change between two accepted points marks it)
 --------------------------------------------------------------------------
@@ -1182,14 +1182,20 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, st
     stop_at : iterable of str
         Event kinds that end the branch once located (e.g. ``("ellipticity",)``:
         past it the continuum problem is ill-posed).  The branch then ends at
-        the located event point, with status ``"completed"``.
+        the located event point, with status ``"completed"``.  A single
+        string is one kind.
 
     Returns
     -------
     Branch
-        Accepted (converged) points only; ``status`` is ``"completed"`` when
-        eta_max, a sigma bound or max_steps was reached and ``"failed"`` on
-        numerical failure, with ``stop_reason`` and a final ``"stop"`` event.
+        Accepted (converged) points only, with ``stop_reason`` and a final
+        ``"stop"`` event.  ``status`` (:data:`galerkin_rod.branch.STATUSES`) is
+        ``"completed"`` only when the branch reached its requested end
+        (``|eta| = eta_max``, a bound of ``sigma_bounds`` or a ``stop_at``
+        event); a branch cut short says why: ``"max_steps"``,
+        ``"step_too_small"`` (the step fell below ``ds_min``) or
+        ``"corrector_failed"`` (no equilibrium at the first step off the
+        straight state, or at the eta/sigma boundary).
 
     Raises
     ------
@@ -1201,7 +1207,7 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, st
         raise ValueError(f"settings must be a ContinuationSettings, not {type(settings).__name__}")
     if direction not in (1, -1):
         raise ValueError(f"direction = {direction!r} must be +1 or -1")
-    stop_at = tuple(stop_at)
+    stop_at = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
     tr = _Tracer(d, settings, int(direction), progress)
     unknown = [k for k in stop_at if k not in tr.funcs and k not in EVENT_KINDS]
     if unknown:
@@ -1230,7 +1236,7 @@ def _stop_event(tr, n_before, stop_at):
 def _run(tr, p0, c, beta2, stop_at=()):
     p, reason = _switch(tr, p0, c, beta2)
     if p is None:
-        return "failed", reason
+        return "corrector_failed", reason
     prev, ds, steps = None, min(abs(p.eta), tr.s.ds_max), 0
     hint = resume = None
     while True:
@@ -1242,7 +1248,8 @@ def _run(tr, p0, c, beta2, stop_at=()):
                 event_stop = _stop_event(tr, n_before, stop_at) if stop_at else None
                 if event_stop is not None:       # the stop_at event comes before the boundary
                     return "completed", event_stop
-            return ("completed" if why.startswith(("reached", "sigma reached")) else "failed"), why
+            done = why.startswith(("reached", "sigma reached"))
+            return ("completed" if done else "corrector_failed"), why
         n_before = len(tr.events)
         tr.accept(p)
         if stop_at:
@@ -1251,7 +1258,7 @@ def _run(tr, p0, c, beta2, stop_at=()):
                 return "completed", why
         steps += 1
         if steps >= tr.s.max_steps:
-            return "completed", f"reached max_steps = {tr.s.max_steps}"
+            return "max_steps", f"reached max_steps = {tr.s.max_steps} before the requested end"
         if hint is not None:
             ds = hint[0]
             if hint[1] is not None:
@@ -1264,7 +1271,7 @@ def _run(tr, p0, c, beta2, stop_at=()):
             ds = max(ds * tr.s.shrink_factor, tr.s.ds_min)
         q, ds, hint, reason = _step(tr, p, prev, ds)
         if q is None:
-            return "failed", reason
+            return "step_too_small", reason
         prev, p = p, q
 
 
@@ -1272,7 +1279,7 @@ def _to_branch(tr, status, reason, sigma_c, beta2, c):
     pts, d = tr.points, tr.d
     last = pts[-1]
     tr.events.append(Event("stop", last.eta, last.sigma, reason, (last.eta, last.eta),
-                           status == "completed", last.a, len(pts) - 1))
+                           status in ("completed", "max_steps"), last.a, len(pts) - 1))
     values = {k: np.array([p.values[k] for p in pts], dtype=float) for k in tr.funcs}
     values["fold"] = np.array([p.fold for p in pts], dtype=float)
     values["bifurcation"] = np.array([p.det_sign for p in pts], dtype=float)

@@ -56,15 +56,28 @@ class Equilibrium:
     model: object = field(repr=False)
 
     def fields(self, x):
-        """``RodFields(x, mu, mu_x, theta, theta_x)`` at points ``x`` in [0, 1]."""
-        return self.model.fields(self.a, np.asarray(x, dtype=float))
+        """``RodFields(x, mu, mu_x, theta, theta_x)`` at points ``x`` in [0, 1].
+
+        Like a numpy ufunc: a scalar ``x`` gives scalars, an array of any shape
+        gives arrays of that shape.
+
+        Raises
+        ------
+        ValueError
+            If some ``x`` lies outside [0, 1] (the rod's reference interval;
+            the modal fields are periodic outside it, the rod is not) or is
+            not finite.
+        """
+        x = check_array("x", x, lo=0.0, hi=1.0)
+        f = self.model.fields(self.a, x.ravel())
+        return type(f)(*(np.reshape(v, x.shape)[()] for v in f))
 
     def mu(self, x):
-        """Transverse stretch ``mu(x) = mu0 + xi(x)``."""
+        """Transverse stretch ``mu(x) = mu0 + xi(x)`` (``x`` in [0, 1], see :meth:`fields`)."""
         return self.fields(x).mu
 
     def theta(self, x):
-        """Rotation ``theta(x)``."""
+        """Rotation ``theta(x)`` (``x`` in [0, 1], see :meth:`fields`)."""
         return self.fields(x).theta
 
     def hessian_eigenvalues(self):

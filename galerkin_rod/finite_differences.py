@@ -40,8 +40,8 @@ Linear algebra
 The protocol's consumers (``newton_equilibrium``, ``trace_branch``) solve
 bordered *dense* systems with ``numpy.linalg.solve`` and take dense
 ``eigh``/``eigvalsh`` of the Hessian, so :meth:`FiniteDifferenceRod.hessian`
-returns a dense array (measured on this machine, one BLAS thread: LU of
-2000x2000 0.17 s, ``eigvalsh`` 0.9 s, ``eigh`` 2.1 s).  The banded form
+returns a dense array (O(n^3) to factor or diagonalise: seconds for a few
+thousand unknowns).  The banded form
 (:meth:`FiniteDifferenceRod.hessian_banded`) drives the O(n) fast paths of
 this module: the large-grid pencil, the discrete Lyapunov-Schmidt reduction
 and :meth:`FiniteDifferenceRod.equilibria` (bordered Newton by block
@@ -72,9 +72,8 @@ __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order
 
 #: Pencils with at most this many unknowns are solved densely
 #: (``scipy.linalg.eigh(H1, H0, subset_by_index=...)``), larger ones by
-#: Lanczos on the banded pencil (O(n) per iteration).  Measured by
-#: benchmarks/bench_fd_vs_galerkin.py (one BLAS thread): about equal at 254
-#: unknowns (~4.5 ms each); at 1022 dense 0.18 s, banded 0.017 s.
+#: Lanczos on the banded pencil (O(n) per iteration): the crossover measured by
+#: benchmarks/bench_fd_vs_galerkin.py (``sigma_c_rows``; timings in benchmarks/README.md).
 DENSE_PENCIL_MAX = 256
 #: Half bandwidth of the Hessian in the interleaved ordering.
 BANDS = 3
@@ -526,10 +525,12 @@ class FiniteDifferenceRod:
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
                direction=+1, progress=None, **changes):
         """Pseudo-arclength branch from sigma_c; see :meth:`GalerkinRod.branch`."""
+        from ._progress import continuation_progress
         from .continuation import ContinuationSettings, trace_branch
         base = ContinuationSettings() if settings is None else settings
         s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
-        return trace_branch(self, s, direction=direction, progress=progress, stop_at=stop_at)
+        with continuation_progress(progress, "branch") as report:
+            return trace_branch(self, s, direction=direction, progress=report, stop_at=stop_at)
 
     def newton_banded(self, a0, sigma0, eta, *, tol=1e-10, max_iter=25):
         """Solve ``gradient = 0``, ``amplitude = eta`` by Newton with banded bordered solves.

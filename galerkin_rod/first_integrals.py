@@ -335,6 +335,7 @@ class FirstIntegralRod:
         FirstIntegralError
             When Newton does not converge; no unconverged orbit is returned.
         """
+        eta = float(_check_positive_etas([eta])[0])
         z = np.array(guess, dtype=float)
         dz = np.full(3, np.inf)
         r = np.full(3, np.inf)
@@ -383,9 +384,14 @@ class FirstIntegralRod:
 
         Raises
         ------
+        ValueError
+            If ``etas`` is empty, not one-dimensional, or holds an amplitude
+            that is not positive and finite (this route parametrises the
+            branch by ``eta > 0``; the Z2 mirror image of ``eta`` is ``-eta``).
         FirstIntegralError
             If even steps of ``min_step`` fail (e.g. past the ellipticity limit).
         """
+        etas = _check_positive_etas(etas)
         out = []
         g = self.guess_small_amplitude(etas[0]) if guess is None else guess
         at, inc = None, None          # last solved amplitude and the step that reached it
@@ -605,3 +611,16 @@ def locate_ellipticity_limit(params, eta_lo, eta_hi, guess=None, n_nodes=(512, 1
         f"the Legendre matrix of w in (mu', theta') becomes singular; last smooth orbit at "
         f"eta = {eta_f:.10f} (sigma = {orb.sigma:.10f}, margin {orb.legendre_margin:.2e})",
         sig_spread + abs(s2 - s1) + slope * eta_err)
+
+
+def _check_positive_etas(etas):
+    """``etas`` as a non-empty 1-D float array of positive finite amplitudes, or ValueError."""
+    a = np.asarray(etas, dtype=float)
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"etas = {etas!r} must be a non-empty 1-D sequence of amplitudes eta > 0")
+    for i, e in enumerate(a):
+        if not (math.isfinite(e) and e > 0.0):
+            raise ValueError(f"etas[{i}] = {e!r} is outside the allowed range (0, inf): the "
+                             "first-integral route parametrises the branch by eta > 0 (the "
+                             "mirror image of eta is -eta: theta -> -theta)")
+    return a

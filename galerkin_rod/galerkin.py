@@ -43,7 +43,7 @@ from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
 from .energy import EnergyDensity
-from .params import Params, check_scalar, check_vector
+from .params import Params, check_int, check_scalar, check_vector
 
 __all__ = [
     "GalerkinRod",
@@ -56,6 +56,10 @@ __all__ = [
     "FFT_CROSSOVER_N",
     "BATCH_FFT_WORK",
     "TRANSFORMS",
+    "LARGE_N_MODES",
+    "MEMORY_LIMIT",
+    "LargeProblemWarning",
+    "memory_estimate",
 ]
 
 #: Default number of Fourier modes per field.  The straight-state quantities
@@ -78,6 +82,66 @@ BATCH_FFT_WORK = 96
 
 
 TRANSFORMS = ("auto", "dense", "fft")
+
+#: Above this many modes :class:`GalerkinRod` warns (:class:`LargeProblemWarning`) before
+#: building its tables: their cost grows about 8 times per doubling of ``n_modes``
+#: (O(N^2 M) products; ``benchmarks/bench_size_guard.py``, timings in
+#: ``benchmarks/README.md``), and every branch step costs O(N^3) on top.
+LARGE_N_MODES = 512
+#: Largest memory (bytes) a :class:`GalerkinRod` may need (:func:`memory_estimate`);
+#: ``None``: the machine's physical memory (``os.sysconf``).  Larger sizes are refused
+#: with a ValueError before anything is allocated.
+MEMORY_LIMIT = None
+
+
+class LargeProblemWarning(UserWarning):
+    """A :class:`GalerkinRod` so large that building it and tracing its branch take long."""
+
+
+def memory_estimate(n_modes, n_quad):
+    """Peak bytes of a :class:`GalerkinRod` of ``n_modes`` modes on ``n_quad`` nodes.
+
+    From the arrays it allocates: the dense operator tables (``B`` and its
+    transpose, ``V``, ``D``, ``[V; D]`` and transposes: ``38 M N`` doubles),
+    the Gram and six pair-Gram matrices (``7 (4N)^2``) and the temporaries of
+    the straight-state Hessians and their eigenproblem (about ``104 N^2``).
+    Measured peak (tracemalloc) at N = 64-512: 374-375 doubles per N^2; this
+    formula gives 376 at the default ``n_quad``.
+    """
+    N, M = int(n_modes), int(n_quad)
+    return 8 * (38 * M * N + 216 * N * N)
+
+
+def _physical_memory():
+    import os
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _guard_size(n_modes, n_quad):
+    """ValueError if the rod cannot fit in memory; LargeProblemWarning if it will take long."""
+    need = memory_estimate(n_modes, n_quad)
+    limit = MEMORY_LIMIT if MEMORY_LIMIT is not None else _physical_memory()
+    if limit is not None and need > limit:
+        raise ValueError(f"n_modes = {n_modes} is too large: its dense matrices need about "
+                         f"{_bytes_text(need)}, more than the {_bytes_text(limit)} of "
+                         f"{'MEMORY_LIMIT' if MEMORY_LIMIT is not None else 'physical memory'}"
+                         " (the default 24 modes resolve the canonical branch to 1e-9)")
+    if n_modes > LARGE_N_MODES:
+        import warnings
+        warnings.warn(f"n_modes = {n_modes} > {LARGE_N_MODES}: building this rod needs about "
+                      f"{_bytes_text(need)} and its cost grows about 8 times per doubling of "
+                      "n_modes (benchmarks/README.md, 'Size guard')",
+                      LargeProblemWarning, stacklevel=3)
+
+
+def _bytes_text(n):
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n < 1024 or unit == "PiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024.0
 
 #: ``compiled="auto"`` uses the compiled Newton kernel for ``n_modes <=
 #: COMPILED_NEWTON_MAX_N``: it assembles one dense Hessian per target (O(N^2 M)), so
@@ -447,7 +511,16 @@ class GalerkinRod:
     ------
     ValueError
         On an invalid ``n_modes``, ``surface``, ``transform``, ``n_quad`` or
-        ``compiled``.
+        ``compiled``; for an ``n_modes`` whose matrices cannot fit in memory
+        (:func:`memory_estimate` against :data:`MEMORY_LIMIT`), naming the
+        memory needed.
+
+    Warns
+    -----
+    LargeProblemWarning
+        For ``n_modes > LARGE_N_MODES`` (512): the work takes long.
+    galerkin_rod.analytic.NoBifurcationWarning
+        From :meth:`branch` when ``sigma_c >= 1``.
 
     Notes
     -----
@@ -471,7 +544,9 @@ class GalerkinRod:
         self.density = EnergyDensity(params, surface)
         self.surface = surface
         self.mu0 = straight_state(self.density)
-        self.basis = FourierDirichletBasis(DEFAULT_N_MODES if n_modes is None else n_modes, n_quad)
+        self.basis = FourierDirichletBasis(
+            DEFAULT_N_MODES if n_modes is None else check_int("n_modes", n_modes, lo=1), n_quad)
+        _guard_size(self.basis.n_modes, self.basis.n_quad)
         self._ops, self._gram, self._signs, self._pair_grams = _fourier_tables(self.basis.n_modes,
                                                                                self.basis.n_quad)
         self.n_modes = self.basis.n_modes
@@ -769,6 +844,10 @@ class GalerkinRod:
         parameters without a closed-form candidate -- the generalized
         eigenproblem of :func:`pencil_spectrum` decides.
         """
+        if self.params.gamma == 0.0:
+            raise ValueError("gamma = 0.0: without surface tension the straight state never "
+                             "bifurcates (sigma_c is infinite), so there is no sigma_c, critical "
+                             "vector, pitchfork or branch")
         H0, H1 = self._straight_hessians
         pair = _certified_null_pair(H0, H1, self._closed_form_candidate())
         if pair is not None:
@@ -792,8 +871,8 @@ class GalerkinRod:
         """``(sigma, v)`` from eqs. (sigmac) and (K), or None (gamma = 0)."""
         if self.params.gamma == 0.0:
             return None
-        from .analytic import critical_mode
-        cm = critical_mode(self.params)
+        from .analytic import _critical_mode
+        cm = _critical_mode(self.params)          # branch() says if sigma_c >= 1
         v = np.zeros(self.size)
         v[0] = 1.0                                     # xi: sin(2 pi x)
         v[self.basis.dim + self.n_modes] = cm.kappa    # theta: kappa (1 - cos 2 pi x)
@@ -804,6 +883,11 @@ class GalerkinRod:
 
         Exact up to rounding for every ``n_modes >= 1`` (the 2 pi mode lies in
         the basis).
+
+        Raises
+        ------
+        ValueError
+            If ``gamma = 0``: there is no bifurcation (sigma_c is infinite).
         """
         return self._critical[0]
 
@@ -865,7 +949,7 @@ class GalerkinRod:
         from .reduction import modal_pitchfork
         return modal_pitchfork(self)
 
-    # -- issue 4: events, equilibria and the branch ---------------------------------
+    # -- events, equilibria and the branch ----------------------------------------------
     def _grid_fields(self, a):
         """``fields(a)`` on the quadrature grid, cached for the last state."""
         a = self._check_a(a)
@@ -1016,21 +1100,35 @@ class GalerkinRod:
             Full settings; ``eta_max``, ``max_steps`` and any ``changes``
             (field names of :class:`~galerkin_rod.continuation.ContinuationSettings`)
             override it.
-        stop_at : tuple of str
+        stop_at : str or tuple of str
             Event kinds that end the branch (default: the ``ellipticity``
-            event, past which the continuum problem is ill-posed).  Use
-            ``()`` to continue the discrete problem beyond it.
+            event, past which the continuum problem is ill-posed); a single
+            string is one kind.  Use ``()`` to continue the discrete problem
+            beyond it.
         direction : {+1, -1}
             Half-branch (sign of eta).
-        progress : callable(step, eta, sigma), optional
+        progress : bool or callable(step, eta, sigma), optional
+            ``True``: a tqdm step counter on stderr (optional extra
+            ``progress``); a callable is called after each accepted point.
 
         Returns
         -------
         Branch
             Events ``bifurcation``, ``crease``, ``ellipticity``, ``fold``,
-            ``stability``, ``stop``; see :func:`galerkin_rod.continuation.trace_branch`.
+            ``stability``, ``stop``; ``status`` ``"completed"`` or why it was
+            cut short; see :func:`galerkin_rod.continuation.trace_branch`.
+
+        Warns
+        -----
+        galerkin_rod.analytic.NoBifurcationWarning
+            If ``sigma_c >= 1``: no tissue with non-negative tensions reaches
+            this branch.
         """
+        from ._progress import continuation_progress
+        from .analytic import _warn_no_bifurcation
         from .continuation import ContinuationSettings, trace_branch
         base = ContinuationSettings() if settings is None else settings
         s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
-        return trace_branch(self, s, direction=direction, progress=progress, stop_at=stop_at)
+        _warn_no_bifurcation(self.sigma_c())
+        with continuation_progress(progress, "branch") as report:
+            return trace_branch(self, s, direction=direction, progress=report, stop_at=stop_at)

@@ -7,15 +7,18 @@ parameter:
 =========  ===========================================  ==================
 symbol     definition (eq. (const))                     admissible range
 =========  ===========================================  ==================
-``eps``    h / ell  (thickness over length)             eps > 0
+``eps``    h / ell  (thickness over length)             0 < eps <= 1
 ``alpha``  alpha1 / (alpha1 + alpha2)                   0 <= alpha <= 1
 ``gamma``  (sigma_a + sigma_b) / (ell (alpha1+alpha2))  gamma >= 0
-``sigma``  (sigma_a - sigma_b) / (2 (sigma_a+sigma_b))  -1/2 <= sigma <= 1/2
+``sigma``  (sigma_a - sigma_b) / (sigma_a + sigma_b)    -1 <= sigma <= 1
 =========  ===========================================  ==================
 
-Caution (``docs/errata.md``, row 28): the energy eq. (wtot) is written so that
-the physical tensions enter it as ``2 sigma``; the library's energy, sigma_c
-and branches use the sigma of eq. (wtot), whose physical range is [-1, 1].
+One sigma (``docs/errata.md``, row 28): the library's sigma is the one of the
+energy eq. (wtot), of sigma_c (eq. (sigmac)) and of Table 1,
+``(sigma_a - sigma_b) / (sigma_a + sigma_b)``, in [-1, 1] for non-negative
+tensions.  Eq. (const) prints half of it; that value is
+:func:`sigma_const_eq` (``= sigma / 2``), for comparison with the paper's
+text only.
 
 ``Params`` holds (eps, alpha, gamma); the imbalance ``sigma`` is the
 continuation parameter and is passed separately everywhere.
@@ -33,7 +36,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Params", "CANONICAL", "check_scalar", "check_array", "check_vector"]
+__all__ = ["Params", "CANONICAL", "EPS_MAX", "sigma_const_eq", "check_scalar", "check_array",
+           "check_vector", "check_int", "check_flag"]
+
+#: Largest admissible ``eps = h / ell``.  The rod energy eq. (wtot) is the expansion of
+#: the strip's energy for a thin strip (terms up to ``eps^3``, section 2.3); at
+#: ``eps > 1`` the "rod" is thicker than it is long, the expansion has no meaning and
+#: its numbers grow without bound (eps = 1e6 gives sigma_c = 1.3e11).
+EPS_MAX = 1.0
 
 
 def _range_text(lo, hi, lo_open, hi_open):
@@ -98,6 +108,59 @@ def check_array(name, value, lo=None, hi=None, lo_open=False, hi_open=False):
     return a
 
 
+def check_int(name, value, lo=None, hi=None):
+    """Return ``value`` as an int, or raise naming it.
+
+    Integers (Python or numpy) and integral floats (``4.0``) are accepted;
+    ``bool`` is not (``True`` is no count) -- ``TypeError``; non-integral
+    numbers (``2.5``) and values outside ``[lo, hi]`` -- ``ValueError``.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} = {value!r} is a bool; give an integer")
+    if isinstance(value, (int, np.integer)):
+        v = int(value)
+    else:
+        f = check_scalar(name, value)
+        if not f.is_integer():
+            raise ValueError(f"{name} = {value!r} is not an integer")
+        v = int(f)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        lo_s = "-inf" if lo is None else str(lo)
+        hi_s = "inf" if hi is None else str(hi)
+        raise ValueError(f"{name} = {value!r} is outside the allowed range "
+                         f"[{lo_s}, {hi_s}{']' if hi is not None else ')'}")
+    return v
+
+
+def check_flag(name, value):
+    """Return ``value`` if it is a bool (``True``/``False``, numpy bools too), else ``TypeError``.
+
+    Strings such as ``'no'`` are truthy, so a flag that accepted them would
+    silently do the opposite of what was asked.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise TypeError(f"{name} = {value!r} must be True or False, not {type(value).__name__}")
+
+
+def _check_real(name, value):
+    """A real number that is not a bool (``Params(True, ...)`` is a mistake, not eps = 1)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} = {value!r} is a bool; give a real number")
+    return value
+
+
+def sigma_const_eq(sigma):
+    """The imbalance as eq. (const) prints it: ``sigma / 2``, in [-1/2, 1/2].
+
+    For comparison with the paper's text only (e.g. section 5's
+    ``sigma^h = 0.25``): the energy eq. (wtot), sigma_c and Table 1, and so
+    every sigma of this library, use ``sigma = (sigma_a - sigma_b) /
+    (sigma_a + sigma_b)`` (``docs/errata.md``, row 28).
+    """
+    return 0.5 * np.asarray(sigma, dtype=float)[()]
+
+
 def check_vector(name, value, size, meaning):
     """A finite float vector of length ``size`` (``meaning`` explains the size in the error)."""
     a = np.asarray(value, dtype=float)
@@ -113,7 +176,9 @@ class Params:
     Parameters
     ----------
     eps : float
-        Aspect ratio h / ell of the strip, ``eps > 0``.
+        Aspect ratio h / ell of the strip, ``0 < eps <= EPS_MAX = 1``: the
+        model is a thin-rod expansion of the strip's energy (eq. (wtot)),
+        meaningless for a strip thicker than it is long.
     alpha : float
         Bulk modulus ratio alpha1 / (alpha1 + alpha2), ``0 <= alpha <= 1``.
     gamma : float
@@ -125,6 +190,8 @@ class Params:
     ValueError
         If a value is non-finite or outside its range; the message names the
         parameter, the value and the allowed range.
+    TypeError
+        If a value is a bool.
 
     Examples
     --------
@@ -137,17 +204,21 @@ class Params:
     gamma: float
 
     def __post_init__(self):
-        object.__setattr__(self, "eps", check_scalar("eps", self.eps, lo=0.0, lo_open=True))
-        object.__setattr__(self, "alpha", check_scalar("alpha", self.alpha, lo=0.0, hi=1.0))
-        object.__setattr__(self, "gamma", check_scalar("gamma", self.gamma, lo=0.0))
+        object.__setattr__(self, "eps", check_scalar("eps", _check_real("eps", self.eps), lo=0.0,
+                                                     hi=EPS_MAX, lo_open=True))
+        object.__setattr__(self, "alpha", check_scalar("alpha", _check_real("alpha", self.alpha),
+                                                       lo=0.0, hi=1.0))
+        object.__setattr__(self, "gamma", check_scalar("gamma", _check_real("gamma", self.gamma),
+                                                       lo=0.0))
 
     @classmethod
     def from_dimensional(cls, h, ell, alpha1, alpha2, sigma_a, sigma_b):
         """Build ``Params`` and the imbalance ``sigma`` from dimensional data.
 
-        Exactly eq. (const): ``eps = h/ell``, ``alpha = alpha1/(alpha1+alpha2)``,
-        ``sigma = (sigma_a - sigma_b) / (2 (sigma_a + sigma_b))``,
-        ``gamma = (sigma_a + sigma_b) / (ell (alpha1 + alpha2))``.
+        Eq. (const): ``eps = h/ell``, ``alpha = alpha1/(alpha1+alpha2)``,
+        ``gamma = (sigma_a + sigma_b) / (ell (alpha1 + alpha2))``, and the
+        imbalance of the energy eq. (wtot) (the one of sigma_c and Table 1),
+        ``sigma = (sigma_a - sigma_b) / (sigma_a + sigma_b)``.
 
         Parameters
         ----------
@@ -163,22 +234,29 @@ class Params:
         -------
         params : Params
         sigma : float
-            Apico-basal imbalance of eq. (const), in [-1/2, 1/2].
+            Apico-basal imbalance in the units of eq. (wtot), in [-1, 1]:
+            compare it with :func:`galerkin_rod.sigma_c` directly.
 
         Notes
         -----
-        The dimensionless surface energy of the paper carries ``sigma/2``
-        where eq. (const) implies ``sigma`` (``docs/errata.md``, row 28), so
-        the imbalance that enters eq. (wtot) -- and that :func:`sigma_c` and
-        Table 1 are measured in -- is ``2 * sigma`` for these tensions,
-        ``(sigma_a - sigma_b) / (sigma_a + sigma_b)`` in [-1, 1].
+        Eq. (const) prints ``(sigma_a - sigma_b) / (2 (sigma_a + sigma_b))``,
+        half of this sigma, while the dimensionless surface energy carries
+        ``sigma/2`` (``docs/errata.md``, row 28); the value of eq. (const) is
+        ``sigma_const_eq(sigma)`` (``= sigma / 2``).
+
+        Examples
+        --------
+        >>> p, sigma = Params.from_dimensional(h=10, ell=100, alpha1=1, alpha2=4,
+        ...                                    sigma_a=1600, sigma_b=900)
+        >>> round(sigma, 2), round(float(sigma_const_eq(sigma)), 2)
+        (0.28, 0.14)
         """
-        h = check_scalar("h", h, lo=0.0, lo_open=True)
-        ell = check_scalar("ell", ell, lo=0.0, lo_open=True)
-        alpha1 = check_scalar("alpha1", alpha1, lo=0.0)
-        alpha2 = check_scalar("alpha2", alpha2, lo=0.0)
-        sigma_a = check_scalar("sigma_a", sigma_a, lo=0.0)
-        sigma_b = check_scalar("sigma_b", sigma_b, lo=0.0)
+        h = check_scalar("h", _check_real("h", h), lo=0.0, lo_open=True)
+        ell = check_scalar("ell", _check_real("ell", ell), lo=0.0, lo_open=True)
+        alpha1 = check_scalar("alpha1", _check_real("alpha1", alpha1), lo=0.0)
+        alpha2 = check_scalar("alpha2", _check_real("alpha2", alpha2), lo=0.0)
+        sigma_a = check_scalar("sigma_a", _check_real("sigma_a", sigma_a), lo=0.0)
+        sigma_b = check_scalar("sigma_b", _check_real("sigma_b", sigma_b), lo=0.0)
         if alpha1 + alpha2 <= 0.0:
             raise ValueError(
                 f"alpha1 + alpha2 = {alpha1 + alpha2!r} is outside the allowed range (0, inf)"
@@ -190,7 +268,7 @@ class Params:
             )
         s = sigma_a + sigma_b
         params = cls(h / ell, alpha1 / (alpha1 + alpha2), s / (ell * (alpha1 + alpha2)))
-        return params, 0.5 * (sigma_a - sigma_b) / s
+        return params, (sigma_a - sigma_b) / s
 
     def as_tuple(self):
         """``(eps, alpha, gamma)``."""

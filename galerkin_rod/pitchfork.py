@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .analytic import critical_mode, sigma_c, stiffnesses
-from .params import check_array
+from .params import check_array, check_flag
 
 __all__ = ["Pitchfork", "pitchfork", "pitchfork_coefficients", "beta2", "gamma_lambda",
            "xi_coefficients", "upsilon1_closed_form", "PRINTED_READINGS"]
@@ -293,7 +293,8 @@ def pitchfork_coefficients(eps, alpha, gamma, printed=False):
     S = stiffnesses(eps, alpha, gamma)
     sc = np.asarray(sigma_c(eps, alpha, gamma), dtype=float)
     kappa = -sc * S.C13 / (2.0 * _PI * S.C33)                     # eq. (K)
-    return _chain(eps, alpha, gamma, S.mu0, S.C11, S.C13, S.C22, S.C33, sc, kappa, bool(printed))
+    return _chain(eps, alpha, gamma, S.mu0, S.C11, S.C13, S.C22, S.C33, sc, kappa,
+                  check_flag("printed", printed))
 
 
 def beta2(eps, alpha, gamma, printed=False):
@@ -343,13 +344,14 @@ def pitchfork(params, printed=False):
     ValueError
         If ``params.gamma == 0`` (no bifurcation).
     TypeError
-        If ``params`` is not a :class:`Params`.
+        If ``params`` is not a :class:`Params`, or ``printed`` is not a bool.
 
     References
     ----------
     Section 4, eqs. (fab), (bpp), (faaa), (d4E), (vaa), (betas); appendix B,
     eqs. (d2d3), (xaa), (systaa), (sys), (Upsi).
     """
+    printed = check_flag("printed", printed)
     cm = critical_mode(params)
     eps, alpha, gamma = params.as_tuple()
     out = _chain(eps, alpha, gamma, cm.mu0, cm.C11, cm.C13, cm.C22, cm.C33, cm.sigma_c, cm.kappa,
