@@ -9,13 +9,13 @@ Layers (data flows one way)::
 
 Equation labels in docstrings refer to the paper (``shared/paper.tex``).
 """
-from .params import CANONICAL, Params
+from .params import CANONICAL, EPS_MAX, Params, sigma_const_eq
 from .energy import EnergyDensity
-from .analytic import (critical_mode, critical_values, kras_softening, mu0, mu0_approx, sigma_c,
-                       sigma_of_omega, stiffnesses)
+from .analytic import (NoBifurcationWarning, critical_mode, critical_values, kras_softening, mu0,
+                       mu0_approx, sigma_c, sigma_of_omega, stiffnesses)
 from .pitchfork import Pitchfork, pitchfork
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
-from .galerkin import GalerkinRod
+from .galerkin import GalerkinRod, LargeProblemWarning
 from .reduction import modal_pitchfork
 from .continuation import ContinuationSettings, newton_equilibrium, trace_branch
 from .branch import Branch, Event
@@ -27,7 +27,8 @@ from .sweep import SweepResult, sweep
 __version__ = "0.1.0"
 
 __all__ = [
-    "CANONICAL", "Params", "EnergyDensity", "critical_mode", "critical_values", "kras_softening",
+    "CANONICAL", "EPS_MAX", "Params", "sigma_const_eq", "NoBifurcationWarning",
+    "LargeProblemWarning", "EnergyDensity", "critical_mode", "critical_values", "kras_softening",
     "mu0", "mu0_approx", "sigma_c", "sigma_of_omega", "stiffnesses", "Pitchfork", "pitchfork",
     "FourierDirichletBasis", "LegendreDirichletBasis", "GalerkinRod", "modal_pitchfork",
     "ContinuationSettings", "newton_equilibrium", "trace_branch", "Branch", "Event",

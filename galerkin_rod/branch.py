@@ -325,8 +325,11 @@ class Branch:
         if not os.path.exists(where):
             raise FileNotFoundError(2, "no branch file", where)
         if os.path.isfile(where) and not zipfile.is_zipfile(where):
-            raise ValueError(f"{where}: not a branch file (a galerkin_rod branch is a .npz zip "
-                             "archive written by Branch.save)")
+            with open(where, "rb") as fh:
+                npy = fh.read(6) == b"\x93NUMPY"
+            what = "a single .npy array" if npy else "not a zip archive"
+            raise ValueError(f"{where}: not a branch file ({what}; a galerkin_rod branch is the "
+                             ".npz zip archive that Branch.save writes)")
         try:
             z = np.load(path, allow_pickle=False)
         except Exception as exc:  # zipfile/zlib/EOF/pickle errors all mean "unreadable"

@@ -620,7 +620,7 @@ def _check_positive_etas(etas):
         raise ValueError(f"etas = {etas!r} must be a non-empty 1-D sequence of amplitudes eta > 0")
     for i, e in enumerate(a):
         if not (math.isfinite(e) and e > 0.0):
-            raise ValueError(f"etas[{i}] = {e!r} is outside the allowed range (0, inf): the "
+            raise ValueError(f"etas[{i}] = {float(e)!r} is outside the allowed range (0, inf): the "
                              "first-integral route parametrises the branch by eta > 0 (the "
                              "mirror image of eta is -eta: theta -> -theta)")
     return a

@@ -137,6 +137,12 @@ def _guard_size(n_modes, n_quad):
                       LargeProblemWarning, stacklevel=3)
 
 
+def _default_n_quad(n_modes):
+    """The quadrature size :class:`FourierDirichletBasis` picks by default (checked in the tests)."""
+    import scipy.fft
+    return scipy.fft.next_fast_len(4 * n_modes + 1, real=True)
+
+
 def _bytes_text(n):
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
         if n < 1024 or unit == "PiB":
@@ -544,9 +550,9 @@ class GalerkinRod:
         self.density = EnergyDensity(params, surface)
         self.surface = surface
         self.mu0 = straight_state(self.density)
-        self.basis = FourierDirichletBasis(
-            DEFAULT_N_MODES if n_modes is None else check_int("n_modes", n_modes, lo=1), n_quad)
-        _guard_size(self.basis.n_modes, self.basis.n_quad)
+        N = DEFAULT_N_MODES if n_modes is None else check_int("n_modes", n_modes, lo=1)
+        _guard_size(N, _default_n_quad(N) if n_quad is None else check_int("n_quad", n_quad, lo=1))
+        self.basis = FourierDirichletBasis(N, n_quad)
         self._ops, self._gram, self._signs, self._pair_grams = _fourier_tables(self.basis.n_modes,
                                                                                self.basis.n_quad)
         self.n_modes = self.basis.n_modes

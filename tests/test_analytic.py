@@ -109,7 +109,8 @@ def test_mu0_approx_improves_with_gamma(eps, alpha):
 
 def test_kras_paper_numbers():
     k = kras_softening()
-    assert round(k.sigma_h, 2) == 0.25 and k.sigma_t == 0.0
+    assert round(k.sigma_h_const_eq, 2) == 0.25 and k.sigma_t_const_eq == 0.0   # eq. (const)
+    assert round(k.sigma_h, 2) == 0.50 and k.sigma_t == 0.0                      # units of sigma_c
     # the paper's own formula chi^3 * 7.14 / 5.92 evaluates to 2.65, not the printed 2.62
     assert k.ratio_paper_formula == pytest.approx(1.3**3 * 7.14 / 5.92, rel=1e-14)
     assert round(k.ratio_paper_formula, 2) == 2.65 != k.ratio_printed

@@ -1,6 +1,7 @@
 """Branch save/load (format galerkin_rod.branch v1), Branch helpers and plot_branch."""
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -106,8 +107,44 @@ def test_foreign_and_corrupt_files(tmp_path, branch):
     junk.write_bytes(b"not a zip at all")
     with pytest.raises(ValueError, match="junk.npz"):
         Branch.load(junk)
-    with pytest.raises(ValueError, match="missing.npz"):
+    with pytest.raises(FileNotFoundError, match="missing.npz"):
         Branch.load(tmp_path / "missing.npz")
+
+
+def test_text_and_random_bytes_are_not_branch_files(tmp_path):
+    text = tmp_path / "notes.npz"
+    text.write_text("sigma, eta\n0.27, 0.0\n")
+    rnd = tmp_path / "random.bin"
+    rnd.write_bytes(np.random.default_rng(0).bytes(4096))
+    pickled = tmp_path / "obj.npy"
+    np.save(pickled, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    for path in (text, rnd, pickled):
+        with pytest.raises(ValueError, match=f"{path.name}: not a branch file") as exc:
+            Branch.load(path)
+        assert "pickled" not in str(exc.value)
+
+
+def test_save_is_atomic(tmp_path, branch, monkeypatch):
+    """An interrupted save leaves the old file intact and no temporary file behind."""
+    path = tmp_path / "b.npz"
+    branch.save(path)
+    before = path.read_bytes()
+    real = np.savez_compressed
+
+    def dies_half_way(fh, **arrays):
+        real(fh, **{k: arrays[k] for k in list(arrays)[:2]})
+        raise KeyboardInterrupt
+    monkeypatch.setattr(np, "savez_compressed", dies_half_way)
+    with pytest.raises(KeyboardInterrupt):
+        branch.save(path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.npz"]
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask       # like open(), not mkstemp's 0600
+    with pytest.raises(FileNotFoundError):
+        branch.save(tmp_path / "no" / "dir" / "b.npz")
 
 
 def _rewrite(src, dst, edit_header=None, drop=()):

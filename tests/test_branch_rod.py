@@ -102,7 +102,7 @@ def test_z2_symmetry_maps_eta_to_minus_eta(rod, branch):
 def test_failing_newton_ends_with_stop_event(rod):
     s = ContinuationSettings(newton_max_iter=1, ds0=0.05, ds_min=0.02, ds_max=0.1, ds_resolve=0.02)
     b = rod.branch(settings=s)
-    assert b.status == "failed" and b.events[-1].kind == "stop"
+    assert b.status in ("step_too_small", "corrector_failed") and b.events[-1].kind == "stop"
     assert "ds_min" in b.stop_reason or "branch switching failed" in b.stop_reason
     for a, sig in zip(b.solutions, b.sigma):   # every returned point is converged
         assert np.abs(rod.gradient(a, sig)).max() <= s.newton_tol

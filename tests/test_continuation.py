@@ -353,13 +353,14 @@ def test_sigma_bound_located_exactly(toy):
 
 def test_max_steps(toy):
     br = trace_branch(toy, SETTINGS.replace(max_steps=4))
-    assert len(br) == 5 and br.status == "completed" and "max_steps" in br.stop_reason
+    assert len(br) == 5 and br.status == "max_steps" and "max_steps" in br.stop_reason
+    assert br.events[-1].converged                 # the last point is a converged equilibrium
 
 
 def test_nan_gradient_ends_branch_with_stop_event():
     toy = Toy(nan_beyond=0.5)
     br = trace_branch(toy, SETTINGS)
-    assert br.status == "failed" and "ds_min" in br.stop_reason
+    assert br.status == "step_too_small" and "ds_min" in br.stop_reason
     stop = br.events[-1]
     assert stop.kind == "stop" and not stop.converged and stop.message == br.stop_reason
     for arr in (br.sigma, br.eta, br.solutions):
@@ -384,14 +385,14 @@ def test_domain_errors_end_branch_cleanly():
     res = newton_equilibrium(toy, toy.a_exact(0.6), 0.0, eta=0.6)
     assert res.status == "domain" and "mu <= 0" in res.reason and res.a is None
     br = trace_branch(toy, SETTINGS)
-    assert br.status == "failed" and "could not be evaluated" in br.stop_reason
+    assert br.status == "step_too_small" and "could not be evaluated" in br.stop_reason
     assert np.all(np.abs(br.eta) <= 0.5) and br.eta[-1] > 0.5 - 1e-6
     np.testing.assert_allclose(br.sigma, toy.sigma_exact(br.eta), atol=1e-12)
 
 
 def test_impossible_newton_tolerance_fails_cleanly(toy):
     br = trace_branch(toy, SETTINGS.replace(newton_tol=1e-300))
-    assert br.status == "failed" and "branch switching failed" in br.stop_reason
+    assert br.status == "corrector_failed" and "branch switching failed" in br.stop_reason
     assert len(br) == 1                       # only the exact bifurcation point
     assert [e.kind for e in br.events] == ["bifurcation", "stop"]
 

@@ -279,8 +279,10 @@ def test_bad_calls():
 
 
 def test_no_positive_critical_value_without_surface_tension():
-    with pytest.raises(ValueError, match="positive critical"):
-        GalerkinRod(Params(0.1, 0.2, 0.0), 3).sigma_c()
+    rod = GalerkinRod(Params(0.1, 0.2, 0.0), 3)
+    for call in (rod.sigma_c, rod.critical_vector, rod.kappa, rod.pitchfork, rod.branch):
+        with pytest.raises(ValueError, match="never bifurcates .sigma_c is infinite"):
+            call()
 
 
 # ---------------------------------------------------------------- certified null pair

@@ -619,7 +619,8 @@ def test_surface_energy_factor_of_sigma():
     for _ in range(20):
         sa, sb = rng.uniform(0.0, 5.0, 2)
         a1, a2, h, ell = rng.uniform(0.2, 2.0, 4)
-        p, sig_const = Params.from_dimensional(h, ell, a1, a2, sa, sb)
+        p, sig_wtot = Params.from_dimensional(h, ell, a1, a2, sa, sb)
+        sig_const = sig_wtot / 2                                       # eq. (const) as printed
         mu, mup, q = rng.uniform(0.5, 3.0), rng.uniform(-1, 1), rng.uniform(-1, 1)
         Sp, Sm = _fibres(mu, mup, q, p.eps)
         dimensional = (sa * Sp + sb * Sm) / (ell * (a1 + a2))          # w_s / (ell (alpha1 + alpha2))
@@ -633,6 +634,7 @@ def test_surface_energy_factor_of_sigma():
         surf = ed(mu, mup, q, 2 * sig_const) - ed(mu, mup, q, 0.0) + p.gamma * (Sp + Sm) / 2
         assert float(surf) == pytest.approx(dimensional, rel=1e-10)
         assert abs(2 * sig_const) <= 1.0 + 1e-15
+        assert sig_wtot == pytest.approx((sa - sb) / (sa + sb), rel=1e-14)
 
 
 TABLE1_GRAY = {(0.0, 0.3): 0.8973, (0.0, 0.5): 0.6743, (0.2, 0.3): 0.8478, (0.2, 0.5): 0.6385,
@@ -654,9 +656,10 @@ def test_kras_numbers():
     assert 7.14 * 1.3**3 / 5.92 == pytest.approx(2.6498, abs=1e-4)
     assert k.ratio_paper_formula == pytest.approx(2.6498, abs=1e-4)
     assert abs(k.ratio_paper_formula - 2.62) > 0.02
-    assert k.sigma_h == pytest.approx(0.2479, abs=1e-4)
+    assert k.sigma_h_const_eq == pytest.approx(0.2479, abs=1e-4)
+    assert k.sigma_h == pytest.approx((5.34 - 1.80) / (5.34 + 1.80), rel=1e-14)   # units of sigma_c
     # printed intensities 5.3, 1.8, 2.9 vs eq. (pmlc2) 5.34, 1.80, 2.96: same sigma^h to 2 digits
     assert 0.5 * (5.3 - 1.8) / (5.3 + 1.8) == pytest.approx(0.25, abs=5e-3)
     assert MESSAL_PMLC2["a_h"] + MESSAL_PMLC2["b_h"] == pytest.approx(7.14)
     # in the units of eq. (wtot) / Table 1 the healthy imbalance is 2 sigma_const = 0.496 > sigma_c(canonical)
-    assert 2 * k.sigma_h > critical_mode(CANONICAL).sigma_c
+    assert k.sigma_h > critical_mode(CANONICAL).sigma_c

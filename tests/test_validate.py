@@ -21,7 +21,7 @@ def folder(tmp_path):
 
 def test_validate_runs_scripts_and_writes_the_table(folder):
     out = io.StringIO()
-    rc = main(["validate", "--dir", str(folder)], out=out)
+    rc = main(["validate", "--dir", str(folder), "--write-readme"], out=out)
     text = out.getvalue()
     assert rc == 0, text
     assert "| Table 1: sigma_c, eps = 0.1, 48 cells | printed 4 decimals | 48/48" in text

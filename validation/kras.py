@@ -21,8 +21,9 @@ def main():
         exact[f"eps={eps}"] = [gr.kras_softening(healthy=gr.Params(eps, 0.2, g)).ratio_exact for g in gam]
     claims = [
         claim("imbalances from pMLC2, eq. (pmlc2)", "sigma^h = 0.25, sigma^t = 0",
-              f"sigma^h = {k.sigma_h:.4f}, sigma^t = {k.sigma_t:.4f} (eq. (const) units)",
-              f"{abs(k.sigma_h - 0.25):.1e}", "agrees (to the printed 2 digits)",
+              f"sigma^h = {k.sigma_h_const_eq:.4f}, sigma^t = {k.sigma_t_const_eq:.4f} (eq. (const) "
+              f"units; {k.sigma_h:.4f} and {k.sigma_t:.4f} in the units of sigma_c)",
+              f"{abs(k.sigma_h_const_eq - 0.25):.1e}", "agrees (to the printed 2 digits)",
               "validation/results/kras.json"),
         claim("softening ratio chi^3 (7.14 / 5.92)", "2.62", f"{k.ratio_paper_formula:.4f}",
               f"{k.ratio_paper_formula - 2.62:+.3f}", "disagrees: arithmetic slip (2.65)",
@@ -35,7 +36,8 @@ def main():
               f"{bool(np.all(np.array(list(exact.values())) > 1))}", "-", "agrees",
               "validation/results/kras.json"),
     ]
-    write("kras", dict(sigma_h=k.sigma_h, sigma_t=k.sigma_t, ratio_formula=k.ratio_paper_formula,
+    write("kras", dict(sigma_h=k.sigma_h, sigma_t=k.sigma_t, sigma_h_const_eq=k.sigma_h_const_eq,
+                       sigma_t_const_eq=k.sigma_t_const_eq, ratio_formula=k.ratio_paper_formula,
                        ratio_exact_canonical=k.ratio_exact, gamma=gam, ratio_exact=exact), claims)
     plt, path = figure("kras")
     fig, ax = plt.subplots(figsize=(6, 4))
