@@ -66,10 +66,13 @@ def no_bifurcation_message(sigma_c):
 
 
 def _warn_no_bifurcation(sigma_c, stacklevel=3):
-    msg = no_bifurcation_message(sigma_c)
-    if msg is not None:
+    # one text for every sigma_c, so that a parameter scan warns once per call site
+    if sigma_c >= 1.0:
         import warnings
-        warnings.warn(msg, NoBifurcationWarning, stacklevel=stacklevel)
+        warnings.warn("sigma_c >= 1: no bifurcation for non-negative tensions (|sigma| = "
+                      "|sigma_a - sigma_b|/(sigma_a + sigma_b) <= 1); the straight state buckles "
+                      "only if one tension is negative (docs/errata.md, row 28)",
+                      NoBifurcationWarning, stacklevel=stacklevel)
 
 
 _TWO_PI = 2.0 * math.pi

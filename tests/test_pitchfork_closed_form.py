@@ -619,6 +619,7 @@ def test_surface_energy_factor_of_sigma():
     for _ in range(20):
         sa, sb = rng.uniform(0.0, 5.0, 2)
         a1, a2, h, ell = rng.uniform(0.2, 2.0, 4)
+        h, ell = min(h, ell), max(h, ell)                              # a thin strip, eps <= 1
         p, sig_wtot = Params.from_dimensional(h, ell, a1, a2, sa, sb)
         sig_const = sig_wtot / 2                                       # eq. (const) as printed
         mu, mup, q = rng.uniform(0.5, 3.0), rng.uniform(-1, 1), rng.uniform(-1, 1)

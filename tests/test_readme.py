@@ -19,3 +19,5 @@ def test_readme_tour_runs(tmp_path, monkeypatch):
     assert gr.pitchfork(ns["p"]).beta2 == pytest.approx(-3.41762850455, abs=1e-10)
     assert gr.pitchfork(ns["p"], printed=True).beta2 == pytest.approx(-2.91884536, abs=1e-8)
     assert [e.kind for e in ns["br"].events][:1] == ["bifurcation"]
+    # one sigma: (1500 - 1000)/(1500 + 1000) = 0.2 for the canonical tissue, below sigma_c = 0.2707
+    assert ns["q"] == ns["p"] and ns["sigma"] == pytest.approx(0.2, rel=1e-15)

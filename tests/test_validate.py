@@ -34,8 +34,28 @@ def test_validate_runs_scripts_and_writes_the_table(folder):
 def test_validate_bad_arguments(folder, tmp_path, capsys):
     assert main(["validate", "--dir", str(tmp_path / "nowhere")], out=io.StringIO()) == 2
     assert "holds no validation scripts" in capsys.readouterr().err
-    assert main(["validate", "--dir", str(folder), "--only", "nosuch"], out=io.StringIO()) == 2
-    assert "unknown scripts" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:                  # a usage error: argparse's exit
+        main(["validate", "--dir", str(folder), "--only", "nosuch"], out=io.StringIO())
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "unknown scripts" in err and err.startswith("usage: ")
+
+
+def test_validate_no_run_leaves_the_readme_alone(folder):
+    readme = folder / "README.md"
+    readme.write_text("# mine\n")
+    assert main(["validate", "--dir", str(folder), "--no-run"], out=io.StringIO()) == 0
+    assert readme.read_text() == "# mine\n"
+    out = io.StringIO()
+    assert main(["validate", "--dir", str(folder), "--no-run", "--write-readme"], out=out) == 0
+    assert readme.read_text().startswith("# mine\n\n<!-- table -->\n| claim |")
+
+
+def test_validate_failing_script_exits_1(folder, capsys):
+    (folder / "broken.py").write_text("raise SystemExit(5)\n")
+    rc = main(["validate", "--dir", str(folder), "--only", "broken", "-q"], out=io.StringIO())
+    err = capsys.readouterr().err
+    assert rc == 1 and "broken.py FAILED (exit 5)" in err
+    assert err.rstrip().splitlines()[-1] == "galerkin-rod: error: validation scripts failed: broken.py"
 
 
 def test_every_validation_script_declares_claims():

@@ -94,7 +94,7 @@ def exact_events():
     summary = {"last_eta_range": [min(e for e, _ in ends), max(e for e, _ in ends)],
                "last_sigma_range": [min(s for _, s in ends), max(s for _, s in ends)],
                "n_modes_with_crease_event": [r["n_modes"] for r in rows if r["crease"]],
-               "all_failed": all(r["status"] == "failed" for r in rows)}
+               "all_failed": all(r["status"] != "completed" for r in rows)}
     return {"rows": rows, "summary": summary}
 
 
