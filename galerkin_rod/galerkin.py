@@ -84,7 +84,7 @@ BATCH_FFT_WORK = 96
 TRANSFORMS = ("auto", "dense", "fft")
 
 #: Above this many modes :class:`GalerkinRod` warns (:class:`LargeProblemWarning`) before
-#: building its tables: their cost grows about 8 times per doubling of ``n_modes``
+#: building its tables: their cost grows 6-8 times per doubling of ``n_modes``
 #: (O(N^2 M) products; ``benchmarks/bench_size_guard.py``, timings in
 #: ``benchmarks/README.md``), and every branch step costs O(N^3) on top.
 LARGE_N_MODES = 512
@@ -132,7 +132,7 @@ def _guard_size(n_modes, n_quad):
     if n_modes > LARGE_N_MODES:
         import warnings
         warnings.warn(f"n_modes = {n_modes} > {LARGE_N_MODES}: building this rod needs about "
-                      f"{_bytes_text(need)} and its cost grows about 8 times per doubling of "
+                      f"{_bytes_text(need)} and its cost grows 6-8 times per doubling of "
                       "n_modes (benchmarks/README.md, 'Size guard')",
                       LargeProblemWarning, stacklevel=3)
 
