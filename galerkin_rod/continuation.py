@@ -1207,6 +1207,9 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, st
         raise ValueError(f"settings must be a ContinuationSettings, not {type(settings).__name__}")
     if direction not in (1, -1):
         raise ValueError(f"direction = {direction!r} must be +1 or -1")
+    if progress is not None and (isinstance(progress, bool) or not callable(progress)):
+        raise TypeError(f"progress = {progress!r} must be None or a callable(step, eta, sigma) "
+                        "(GalerkinRod.branch(progress=True) draws a progress bar)")
     stop_at = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
     tr = _Tracer(d, settings, int(direction), progress)
     unknown = [k for k in stop_at if k not in tr.funcs and k not in EVENT_KINDS]

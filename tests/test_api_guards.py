@@ -112,6 +112,8 @@ def test_branch_progress_true(rod, capsys):
     assert "step" in err and "eta =" in err
     with pytest.raises(TypeError, match="progress = 'yes'"):
         rod.branch(progress="yes")
+    with pytest.raises(TypeError, match="progress = True must be None or a callable"):
+        gr.trace_branch(rod, progress=True)
 
 
 def test_counts_and_reals_reject_bools_and_fractions():
@@ -163,7 +165,8 @@ def test_first_integral_walk_bad_amplitudes():
 
 # --------------------------------------------------------------- 6. resource guards
 def test_huge_rod_refused_with_the_memory_it_needs():
-    with pytest.raises(ValueError, match=r"n_modes = 1000000 is too large: .* about 2.6\d* PiB"):   # 374 doubles per N^2 measured
+    # 374 doubles per N^2 measured (benchmarks/bench_size_guard.py): 8 * 374e12 B = 2.66 PiB
+    with pytest.raises(ValueError, match=r"n_modes = 1000000 is too large: .* about 2.6\d* PiB"):
         GalerkinRod(CANONICAL, 10**6)
     with pytest.raises(ValueError, match="n_modes = 10000 is too large"):
         GalerkinRod(CANONICAL, 10**4)

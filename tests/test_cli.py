@@ -190,10 +190,10 @@ def test_version_and_python_m():
     import galerkin_rod
     env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(galerkin_rod.__file__)))
     done = subprocess.run([sys.executable, "-m", "galerkin_rod", "--version"], capture_output=True,
-                          text=True, env=env)
+                          text=True, env=env, cwd=env["PYTHONPATH"])
     assert done.returncode == 0 and done.stdout.strip() == f"galerkin-rod {galerkin_rod.__version__}"
     done = subprocess.run([sys.executable, "-m", "galerkin_rod", "sigma-c", "--gamma", "-1"],
-                          capture_output=True, text=True, env=env)
+                          capture_output=True, text=True, env=env, cwd=env["PYTHONPATH"])
     assert done.returncode == 2 and done.stderr.startswith("usage: galerkin-rod sigma-c")
     assert "Traceback" not in done.stderr
 
