@@ -355,8 +355,13 @@ def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at
     override it); with ``"ellipticity"`` in ``stop_at`` the result goes
     through :func:`end_at_continuum`.  See :meth:`GalerkinRod.branch`.
     """
+    from ._progress import continuation_progress
+    from .analytic import _warn_no_bifurcation
     from .continuation import ContinuationSettings, trace_branch
     base = ContinuationSettings() if settings is None else settings
     s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
-    br = trace_branch(d, s, direction=direction, progress=progress, stop_at=stop_at)
-    return end_at_continuum(d, br) if "ellipticity" in tuple(stop_at) else br
+    stop_at = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
+    _warn_no_bifurcation(d.sigma_c())
+    with continuation_progress(progress, "branch") as report:
+        br = trace_branch(d, s, direction=direction, progress=report, stop_at=stop_at)
+    return end_at_continuum(d, br) if "ellipticity" in stop_at else br

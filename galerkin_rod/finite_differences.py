@@ -40,8 +40,8 @@ Linear algebra
 The protocol's consumers (``newton_equilibrium``, ``trace_branch``) solve
 bordered *dense* systems with ``numpy.linalg.solve`` and take dense
 ``eigh``/``eigvalsh`` of the Hessian, so :meth:`FiniteDifferenceRod.hessian`
-returns a dense array (measured on this machine, one BLAS thread: LU of
-2000x2000 0.17 s, ``eigvalsh`` 0.9 s, ``eigh`` 2.1 s).  The banded form
+returns a dense array (O(n^3) to factor or diagonalise: seconds for a few
+thousand unknowns).  The banded form
 (:meth:`FiniteDifferenceRod.hessian_banded`) drives the O(n) fast paths of
 this module: the large-grid pencil, the discrete Lyapunov-Schmidt reduction
 and :meth:`FiniteDifferenceRod.equilibria` (bordered Newton by block
@@ -72,9 +72,8 @@ __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order
 
 #: Pencils with at most this many unknowns are solved densely
 #: (``scipy.linalg.eigh(H1, H0, subset_by_index=...)``), larger ones by
-#: Lanczos on the banded pencil (O(n) per iteration).  Measured by
-#: benchmarks/bench_fd_vs_galerkin.py (one BLAS thread): about equal at 254
-#: unknowns (~4.5 ms each); at 1022 dense 0.18 s, banded 0.017 s.
+#: Lanczos on the banded pencil (O(n) per iteration): the crossover measured by
+#: benchmarks/bench_fd_vs_galerkin.py (``sigma_c_rows``; timings in benchmarks/README.md).
 DENSE_PENCIL_MAX = 256
 #: Half bandwidth of the Hessian in the interleaved ordering.
 BANDS = 3
