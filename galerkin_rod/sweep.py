@@ -31,6 +31,26 @@ on the workers).  :func:`sweep` checks this up front for a
 ``ProcessPoolExecutor`` and raises ``TypeError``.  Ready-made picklable
 functions: :func:`sigma_c_of`, :func:`beta2_of`, :data:`branch_summary_of`.
 
+Failures
+--------
+Nothing is lost silently.  A point where the function raises (including
+``SystemExit``), returns a non-real value or a value of another shape than
+the majority is recorded in :attr:`SweepResult.errors` with NaN in the array.
+A point whose worker process died (``os._exit``, a signal, a dask
+``KilledWorker``) is resubmitted alone (to a fresh process pool when the
+given ``ProcessPoolExecutor`` broke) and, if it dies again, recorded as an
+error of kind ``"lost"``; every finished point is kept.  If some points
+failed :func:`sweep` warns (:class:`SweepWarning`) with their count;
+``errors="raise"`` raises :class:`SweepFailure` instead, and so does a sweep
+in which every point failed (unless ``errors="ignore"``); the result is
+attached to the exception.  A ``ProcessPoolExecutor`` whose worker died is
+left broken, as :mod:`concurrent.futures` leaves it; pass a new one to the
+next sweep.
+
+Results as labelled arrays: :meth:`SweepResult.to_xarray`,
+:meth:`SweepResult.to_pandas` (the ``xarray`` extra); JSON:
+:meth:`SweepResult.to_json_dict` (NaN written as in branch files).
+
 Examples
 --------
 >>> import numpy as np
@@ -43,20 +63,22 @@ Examples
 """
 from __future__ import annotations
 
+import collections
 import concurrent.futures as cf
 import itertools
 import math
 import os
 import pickle
 import sys
-import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .branch import _decode, _encode
 from .params import CANONICAL, Params
 
-__all__ = ["PARAM_NAMES", "sweep", "SweepResult", "SweepError", "TextProgress",
+__all__ = ["PARAM_NAMES", "sweep", "SweepResult", "SweepError", "SweepWarning", "SweepFailure",
            "sigma_c_of", "beta2_of", "BranchSummary", "branch_summary_of",
            "BRANCH_SUMMARY_FIELDS", "FIRST_NONE", "FIRST_CREASE", "FIRST_ELLIPTICITY"]
 
@@ -81,11 +103,35 @@ class SweepError:
         The parameters the function was called with.
     message : str
         ``"ExceptionType: message"``.
+    kind : {"raised", "invalid", "lost"}
+        ``"raised"``: the function raised (``SystemExit`` included);
+        ``"invalid"``: it returned a non-real value or a value of another
+        shape than the majority of the points; ``"lost"``: the worker process
+        running the point died, also when the point was resubmitted alone.
     """
 
     index: tuple
     params: Params
     message: str
+    kind: str = "raised"
+
+
+class SweepWarning(RuntimeWarning):
+    """Some points of a sweep failed (their count is in the message)."""
+
+
+class SweepFailure(RuntimeError):
+    """Every point of a sweep failed, or some did with ``errors="raise"``.
+
+    Attributes
+    ----------
+    result : SweepResult
+        The full result (finished points included), so that nothing is lost.
+    """
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
 
 
 @dataclass(eq=False)
@@ -189,62 +235,168 @@ class SweepResult:
         return i
 
     def to_json_dict(self):
-        """A JSON-serialisable dict (NaN and infinities as ``None``)."""
-        def nan_to_none(x):
-            if isinstance(x, list):
-                return [nan_to_none(v) for v in x]
-            return x if math.isfinite(x) else None
+        """A strict-JSON-serialisable dict; :meth:`from_json_dict` reads it back.
 
-        return {"dims": list(self.dims),
-                "coords": {d: self.coords[d].tolist() for d in self.dims},
-                "fixed": dict(self.fixed),
-                "result_shape": list(self.result_shape),
-                "values": nan_to_none(np.asarray(self.values, dtype=float).tolist()),
-                "errors": [{"index": list(e.index), "params": dict(zip(PARAM_NAMES,
-                            e.params.as_tuple())), "message": e.message} for e in self.errors]}
+        Non-finite floats are written as ``{"$float": "nan"}`` (also ``"inf"``,
+        ``"-inf"``), the convention of the branch files
+        (:mod:`galerkin_rod.branch`), by the same encoder.
+        """
+        return _encode({
+            "dims": list(self.dims),
+            "coords": {d: self.coords[d] for d in self.dims},
+            "fixed": dict(self.fixed),
+            "result_shape": list(self.result_shape),
+            "values": np.asarray(self.values, dtype=float),
+            "errors": [{"index": list(e.index), "params": dict(zip(PARAM_NAMES, e.params.as_tuple())),
+                        "message": e.message, "kind": e.kind} for e in self.errors]})
+
+    @classmethod
+    def from_json_dict(cls, data):
+        """The :class:`SweepResult` written by :meth:`to_json_dict` (NaN, inf restored)."""
+        d = _decode(data)
+        dims = tuple(d["dims"])
+        coords = {k: np.asarray(d["coords"][k], dtype=float) for k in dims}
+        result_shape = tuple(d["result_shape"])
+        shape = tuple(len(coords[k]) for k in dims) + result_shape
+        values = np.asarray(d["values"], dtype=float).reshape(shape)
+        errors = [SweepError(tuple(e["index"]), Params(**e["params"]), e["message"],
+                             e.get("kind", "raised")) for e in d["errors"]]
+        return cls(values, dims, coords, {k: float(v) for k, v in d["fixed"].items()},
+                   result_shape, errors)
+
+    def _result_dims(self, result_dims):
+        if result_dims is None:
+            return tuple(f"dim_{k}" for k in range(len(self.result_shape)))
+        result_dims = tuple(result_dims)
+        if len(result_dims) != len(self.result_shape):
+            raise ValueError(f"result_dims = {result_dims!r} must have {len(self.result_shape)} "
+                             f"names, one per axis of the result shape {self.result_shape}")
+        return result_dims
+
+    def to_xarray(self, name="value", result_dims=None, result_coords=None):
+        """The values as an :class:`xarray.DataArray` (needs the ``xarray`` extra).
+
+        Parameters
+        ----------
+        name : str
+            Name of the DataArray.
+        result_dims : sequence of str, optional
+            Names of the axes of one function value (default ``dim_0, ...``).
+        result_coords : mapping, optional
+            Coordinates of those axes, e.g.
+            ``{"field": BRANCH_SUMMARY_FIELDS}`` with ``result_dims=("field",)``.
+
+        Returns
+        -------
+        xarray.DataArray
+            Dims ``dims + result_dims``; the swept coordinates, the fixed
+            parameters as scalar coordinates, a boolean coordinate ``ok``
+            over the grid (``False`` at the errors, where the value is NaN)
+            and ``attrs["n_errors"]``.
+
+        Raises
+        ------
+        ImportError
+            If xarray is not installed (``pip install "galerkin_rod[xarray]"``).
+        """
+        xr = _optional_import("xarray", "SweepResult.to_xarray")
+        rdims = self._result_dims(result_dims)
+        coords = {d: self.coords[d] for d in self.dims}
+        coords.update(self.fixed)
+        coords.update({k: list(v) for k, v in (result_coords or {}).items()})
+        da = xr.DataArray(self.values, dims=self.dims + rdims, coords=coords, name=name,
+                          attrs={"n_errors": len(self.errors)})
+        return da.assign_coords(ok=(self.dims, self.ok))
+
+    def to_pandas(self, columns=None):
+        """The values as a pandas object indexed by the swept coordinates.
+
+        Parameters
+        ----------
+        columns : sequence of str, optional
+            Column names for a 1-D result (e.g. :data:`BRANCH_SUMMARY_FIELDS`);
+            default ``0, 1, ...``.
+
+        Returns
+        -------
+        pandas.Series or pandas.DataFrame
+            A ``Series`` named ``"value"`` for a scalar result, a ``DataFrame``
+            with one column per component for a 1-D result; the index is a
+            ``MultiIndex`` over :attr:`dims` in C order (a plain index for one
+            swept axis); NaN at the errors; ``attrs["fixed"]`` holds the fixed
+            parameters.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (``pip install "galerkin_rod[xarray]"``).
+        ValueError
+            For results with more than one axis (use :meth:`to_xarray`), or a
+            wrong number of column names.
+        """
+        pd = _optional_import("pandas", "SweepResult.to_pandas")
+        if len(self.result_shape) > 1:
+            raise ValueError(f"to_pandas needs a scalar or 1-D result, this sweep has result shape "
+                             f"{self.result_shape}; use to_xarray()")
+        if len(self.dims) == 1:
+            index = pd.Index(self.coords[self.dims[0]], name=self.dims[0])
+        else:
+            index = pd.MultiIndex.from_product([self.coords[d] for d in self.dims], names=self.dims)
+        n = int(np.prod(self.grid_shape))
+        if not self.result_shape:
+            out = pd.Series(self.values.reshape(n), index=index, name="value")
+        else:
+            k = self.result_shape[0]
+            columns = list(range(k)) if columns is None else list(columns)
+            if len(columns) != k:
+                raise ValueError(f"got {len(columns)} column names for results of length {k}")
+            out = pd.DataFrame(self.values.reshape(n, k), index=index, columns=columns)
+        out.attrs["fixed"] = dict(self.fixed)
+        return out
+
+
+def _optional_import(module, what):
+    import importlib
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise ImportError(f"{what} needs {module}, which is not installed; install the extra: "
+                          f'pip install "galerkin_rod[xarray]"') from None
 
 
 # --------------------------------------------------------------------------- progress
-class TextProgress:
-    """A text progress bar on a stream (default ``sys.stderr``); callable(done, total).
+class _Progress:
+    """Points done, reported to a tqdm bar or a ``callable(done, total)``."""
 
-    Redraws at most every ``interval`` seconds, and always at the end (where
-    it writes a newline).
-    """
-
-    def __init__(self, stream=None, width=30, interval=0.2, label="sweep"):
-        self.stream = stream
-        self.width = int(width)
-        self.interval = float(interval)
-        self.label = label
-        self._t0 = None
-        self._last = -math.inf
-
-    def __call__(self, done, total):
-        now = time.perf_counter()
-        if self._t0 is None:
-            self._t0 = now
-        if done < total and now - self._last < self.interval:
+    def __init__(self, progress, total):
+        self.total, self.done, self.callback, self.bar = total, 0, None, None
+        if progress is None or progress is False:
             return
-        self._last = now
-        frac = done / total if total else 1.0
-        n = int(round(self.width * frac))
-        stream = sys.stderr if self.stream is None else self.stream
-        stream.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {done}/{total} "
-                     f"({100 * frac:3.0f}%) {now - self._t0:.1f} s")
-        if done >= total:
-            stream.write("\n")
-        stream.flush()
+        if progress is True:
+            try:
+                from tqdm import tqdm
+            except ImportError:          # tqdm is optional: no bar without it
+                return
+            # disable=None: quiet when stderr is not a terminal
+            self.bar = tqdm(total=total, desc="sweep", unit="point", file=sys.stderr,
+                            disable=None, leave=True)
+        elif callable(progress):
+            self.callback = progress
+            progress(0, total)
+        else:
+            raise ValueError(f"progress = {progress!r} must be None, True/False or a "
+                             "callable(done, total)")
 
+    def update(self, n):
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+        if self.callback is not None:
+            self.callback(self.done, self.total)
 
-def _progress_callable(progress):
-    if progress is None or progress is False:
-        return None
-    if progress is True:
-        return TextProgress()
-    if callable(progress):
-        return progress
-    raise ValueError(f"progress = {progress!r} must be None, True/False or a callable(done, total)")
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 # --------------------------------------------------------------------------- grid
@@ -305,7 +457,11 @@ def _points(dims, coords, fixed):
 
 # --------------------------------------------------------------------------- execution
 def _evaluate(function, params):
-    """Call ``function(params)``; return ``(True, float array)`` or ``(False, message)``."""
+    """Call ``function(params)``; return ``(True, float array)`` or ``(False, message)``.
+
+    ``SystemExit`` (``sys.exit`` in the function) is recorded like any
+    exception; ``KeyboardInterrupt`` stops the sweep.
+    """
     try:
         value = function(params)
         arr = np.asarray(value)
@@ -315,12 +471,19 @@ def _evaluate(function, params):
             raise TypeError(f"the function returned {type(value).__name__} (dtype {arr.dtype}); "
                             "sweep needs a real number or a fixed-shape real array")
         return True, np.array(arr, dtype=float)
+    except SystemExit as exc:
+        return False, f"SystemExit: the function called sys.exit({exc.code!r})"
     except Exception as exc:   # recorded per point, never silently
         return False, f"{type(exc).__name__}: {exc}"
 
 
-def _run_chunk(function, params):
-    """Worker task: evaluate a list of Params (module level, hence picklable)."""
+def _run_chunk(function, params, attempt=0):
+    """Worker task: evaluate a list of Params (module level, hence picklable).
+
+    ``attempt`` is unused by the evaluation; it makes a resubmitted task differ
+    from the one that was lost (dask names tasks by their arguments and would
+    otherwise hand back the failed one).
+    """
     return [_evaluate(function, p) for p in params]
 
 
@@ -346,60 +509,185 @@ def _check_picklable(function, executor):
                 "BranchSummary)") from None
 
 
-def _run(function, params, executor, chunksize, report):
-    """Outcomes of ``function`` at every Params, in input order."""
+def _reason(exc):
+    if isinstance(exc, cf.BrokenExecutor):
+        return f"{type(exc).__name__}: a worker process died (os._exit, a signal, out of memory)"
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if len(text) > 200 and ". " in text:    # e.g. dask's KilledWorker: its first sentence
+        text = text[:text.index(". ") + 1]
+    return f"{type(exc).__name__}: {text}"
+
+
+#: Marks an outcome whose point was lost with its worker (see :func:`_run`).
+_LOST = "lost"
+
+
+def _fresh_pool(template, n_workers):
+    """A new ProcessPoolExecutor configured like ``template`` (which broke)."""
+    return cf.ProcessPoolExecutor(max_workers=n_workers,
+                                  mp_context=getattr(template, "_mp_context", None),
+                                  initializer=getattr(template, "_initializer", None),
+                                  initargs=getattr(template, "_initargs", ()))
+
+
+def _windowed_pass(function, params, ks, make_executor, width, outcomes, progress, attempt):
+    """Run the points ``ks`` one per task, at most ``width`` in flight at a time.
+
+    Finished points go into ``outcomes``.  The points whose task failed (at
+    most ``width`` per failure, one of them the culprit) are returned as
+    suspects ``{k: reason}``.  ``make_executor()`` returns ``(executor, own)``:
+    an executor of our own (a fresh process pool) is replaced when it breaks
+    and shut down; a borrowed one (e.g. dask, which restarts dead workers
+    itself) is used throughout.
+    """
+    pending, suspects = collections.deque(ks), {}
+    while pending:
+        ex, own = make_executor()
+        inflight, broken = {}, False
+        try:
+            while (pending or inflight) and not broken:
+                while pending and len(inflight) < width and not broken:
+                    k = pending.popleft()
+                    try:
+                        inflight[ex.submit(_run_chunk, function, [params[k]], attempt)] = k
+                    except Exception as exc:
+                        suspects[k] = _reason(exc)
+                        broken = isinstance(exc, cf.BrokenExecutor)
+                if not inflight:
+                    continue
+                done, _ = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    k = inflight.pop(fut)
+                    try:
+                        outcomes[k] = fut.result()[0]
+                        progress.update(1)
+                    except Exception as exc:   # worker died (BrokenProcessPool, KilledWorker)
+                        suspects[k] = _reason(exc)
+                        broken = broken or isinstance(exc, cf.BrokenExecutor)
+            for fut, k in inflight.items():    # the pool broke under them
+                exc = fut.exception()          # waits until the pool has said
+                if exc is None:
+                    outcomes[k] = fut.result()[0]
+                    progress.update(1)
+                else:
+                    suspects[k] = _reason(exc)
+        finally:
+            if own:
+                ex.shutdown(wait=True, cancel_futures=True)
+        if broken and not own:                 # a borrowed executor that broke: give up
+            suspects.update({k: "the executor broke before this point could be resubmitted"
+                             for k in pending})
+            break
+    return suspects
+
+
+def _resubmit(function, params, lost, executor, outcomes, progress):
+    """Rerun the lost points one per task; return those lost again ``{k: reason}``.
+
+    First with as many points in flight as there are workers (in fresh pools of
+    the same size when the executor is a ``ProcessPoolExecutor``, which is
+    unusable once a worker died; on the executor itself otherwise, e.g. dask),
+    then the points that failed there once more each alone, so that the points
+    that happened to share a dying pool or worker with the culprit are kept and
+    only the culprit is recorded.
+    """
+    n = _worker_count(executor)
+    if isinstance(executor, cf.ProcessPoolExecutor):
+        def pool_of(size):
+            return lambda: (_fresh_pool(executor, size), True)
+        wide, alone = pool_of(n), pool_of(1)
+    else:
+        wide = alone = lambda: (executor, False)
+    suspects = _windowed_pass(function, params, sorted(lost), wide, n, outcomes, progress, 1)
+    if suspects and n > 1:
+        suspects = _windowed_pass(function, params, sorted(suspects), alone, 1, outcomes,
+                                  progress, 2)
+    return suspects
+
+
+def _run(function, params, executor, chunksize, progress, resubmit):
+    """Outcomes of ``function`` at every Params, in input order.
+
+    An outcome is ``(True, array)``, ``(False, message)`` or, for a point
+    whose worker died, ``(_LOST, message)``.
+    """
     total = len(params)
     outcomes = [None] * total
-    done = 0
-    if report:
-        report(0, total)
     if executor is None:
         for k, p in enumerate(params):
             outcomes[k] = _evaluate(function, p)
-            done += 1
-            if report:
-                report(done, total)
+            progress.update(1)
         return outcomes
-    starts = range(0, total, chunksize)
-    futures = {executor.submit(_run_chunk, function, params[s:s + chunksize]): s for s in starts}
+    lost, futures = {}, {}
     try:
+        for s in range(0, total, chunksize):
+            n = len(params[s:s + chunksize])
+            try:
+                futures[executor.submit(_run_chunk, function, params[s:s + chunksize])] = (s, n)
+            except Exception as exc:          # e.g. BrokenProcessPool: a worker already died
+                lost.update({k: _reason(exc) for k in range(s, s + n)})
         for fut in cf.as_completed(futures):
-            s = futures[fut]
+            s, n = futures[fut]
             try:
                 chunk = fut.result()
-            except Exception as exc:
-                raise RuntimeError(
-                    f"the executor failed on the chunk of points {s}..{s + chunksize - 1} "
-                    f"({type(exc).__name__}: {exc}); with process-based executors the function "
-                    "must be picklable and importable on the workers") from exc
-            outcomes[s:s + len(chunk)] = chunk
-            done += len(chunk)
-            if report:
-                report(done, total)
+            except Exception as exc:          # the worker died, or the chunk did not travel
+                lost.update({k: _reason(exc) for k in range(s, s + n)})
+                continue
+            outcomes[s:s + n] = chunk
+            progress.update(n)
     finally:
         for fut in futures:
             fut.cancel()
+    if lost and resubmit:
+        first = lost
+        again = _resubmit(function, params, lost, executor, outcomes, progress)
+        lost = {k: f"{first[k]}; resubmitted alone, lost again"
+                   + ("" if why == first[k] else f" ({why})") for k, why in again.items()}
+    for k, why in lost.items():
+        outcomes[k] = (_LOST, why)
     return outcomes
 
 
 def _assemble(outcomes, shape, indices, params, dims):
-    """Stack outcomes into the result array; inconsistent shapes become errors."""
-    good = [o[1] for o in outcomes if o[0]]
-    result_shape = good[0].shape if good else ()
+    """Stack outcomes into the result array; inconsistent shapes become errors.
+
+    The result shape is the one most of the successful points returned (the
+    first of them on a tie), so one odd point cannot condemn the others.
+    """
+    counts = collections.Counter(o[1].shape for o in outcomes if o[0] is True)
+    result_shape = max(counts, key=counts.get) if counts else ()
+    n_good = counts.get(result_shape, 0)
     values = np.full(shape + result_shape, np.nan)
     errors = []
     for idx, p, (ok, out) in zip(indices, params, outcomes):
-        if ok and out.shape != result_shape:
-            ok, out = False, (f"ValueError: the function returned shape {out.shape}, but "
-                              f"{result_shape} at the first successful grid point")
-        if ok:
+        kind = "raised" if ok is False else "lost"
+        if ok is True and out.shape != result_shape:
+            ok, kind, out = False, "invalid", (
+                f"ValueError: the function returned shape {out.shape}, but {result_shape} at "
+                f"{n_good} of {sum(counts.values())} successful grid points")
+        if ok is True:
             values[idx] = out
         else:
-            errors.append(SweepError(tuple(idx), p, out))
+            if kind == "raised" and out.startswith("TypeError: the function returned"):
+                kind = "invalid"
+            errors.append(SweepError(tuple(idx), p, out, kind))
     return values, tuple(result_shape), errors
 
 
-def sweep(function, grid, executor=None, progress=None, chunksize=None):
+_ERRORS = ("warn", "raise", "ignore")
+
+
+def _failure_summary(errors, total):
+    first = errors[0]
+    where = ", ".join(f"{k}={v:g}" for k, v in zip(PARAM_NAMES, first.params.as_tuple()))
+    kinds = collections.Counter(e.kind for e in errors)
+    what = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items()))
+    return (f"{len(errors)} of {total} sweep points failed ({what}; NaN there, details in "
+            f"SweepResult.errors); first at ({where}): {first.message}")
+
+
+def sweep(function, grid, executor=None, progress=None, chunksize=None, errors="warn",
+          resubmit=True):
     """Evaluate ``function(Params)`` over the outer product of a parameter grid.
 
     Parameters
@@ -408,8 +696,9 @@ def sweep(function, grid, executor=None, progress=None, chunksize=None):
         Returns a real number or a real array of the same shape at every point.
         With a process-based executor it must be picklable (a module-level
         function or an instance of a module-level class; see the module
-        docstring).  Exceptions it raises are recorded per point in
-        :attr:`SweepResult.errors`, with the value NaN there.
+        docstring).  Exceptions it raises (``SystemExit`` included) are
+        recorded per point in :attr:`SweepResult.errors`, with the value NaN
+        there.
     grid : mapping
         ``{"eps": ..., "alpha": ..., "gamma": ...}``, all three required
         (dimensionless, eq. (const)).  A 1-D array makes an axis (order
@@ -422,11 +711,23 @@ def sweep(function, grid, executor=None, progress=None, chunksize=None):
         ``ThreadPoolExecutor``, ``ProcessPoolExecutor``, or a dask
         ``Client.get_executor()``.  The executor is not shut down.
     progress : None, bool or callable(done, total)
-        ``True``: a text bar on stderr (:class:`TextProgress`); a callable is
-        called in the calling process with the number of points done.
+        ``True``: a tqdm bar on stderr, quiet when stderr is not a terminal
+        (needs the ``progress`` extra, ``pip install tqdm``; without tqdm
+        there is no bar); a callable is called in the calling process with
+        the number of points done.
     chunksize : int, optional
         Points per executor task.  Default: ``ceil(n_points / (4 n_workers))``
         (``n_workers`` from the executor).  Ignored in-process.
+    errors : {"warn", "raise", "ignore"}
+        What to do when some points failed: warn with their count
+        (:class:`SweepWarning`), raise :class:`SweepFailure`, or only record
+        them.  When every point failed, ``"warn"`` and ``"raise"`` raise
+        :class:`SweepFailure`.
+    resubmit : bool
+        Rerun, once and each alone, the points whose worker died (their
+        chunk is lost with it), in fresh pools if the ``ProcessPoolExecutor``
+        broke.  Safe for functions without side effects (all the ready-made
+        ones); pass ``False`` to record such points as lost right away.
 
     Returns
     -------
@@ -441,19 +742,25 @@ def sweep(function, grid, executor=None, progress=None, chunksize=None):
         If the grid has unknown or missing names, an entry that is not a
         scalar or a non-empty 1-D array, or a value outside the parameter's
         admissible range (the message names the parameter, the value and
-        the range); if ``chunksize`` < 1 or ``progress`` is not valid.
+        the range); if ``chunksize`` < 1, ``progress`` or ``errors`` is not valid.
     TypeError
         If ``executor`` is a ``ProcessPoolExecutor`` and ``function`` cannot
         be pickled.
-    RuntimeError
-        If the executor itself fails (e.g. a worker process died); this is
-        not a failure of ``function`` and is not recorded per point.
+    SweepFailure
+        If every point failed (unless ``errors="ignore"``), or any point with
+        ``errors="raise"``; ``exc.result`` holds the :class:`SweepResult`.
+
+    Warns
+    -----
+    SweepWarning
+        With ``errors="warn"``, if some (not all) points failed.
     """
     if not callable(function):
         raise ValueError(f"function = {function!r} is not callable")
+    if errors not in _ERRORS:
+        raise ValueError(f"errors = {errors!r} is not one of {', '.join(map(repr, _ERRORS))}")
     dims, coords, fixed = _parse_grid(grid)
     shape, indices, params = _points(dims, coords, fixed)
-    report = _progress_callable(progress)
     if executor is not None:
         if not callable(getattr(executor, "submit", None)):
             raise ValueError(f"executor = {executor!r} has no submit(); pass a "
@@ -465,9 +772,21 @@ def sweep(function, grid, executor=None, progress=None, chunksize=None):
             raise ValueError(f"chunksize = {chunksize!r} is outside the allowed range: "
                              "an integer >= 1")
         chunksize = max(1, int(chunksize))
-    outcomes = _run(function, params, executor, chunksize, report)
-    values, result_shape, errors = _assemble(outcomes, shape, indices, params, dims)
-    return SweepResult(values, dims, coords, fixed, result_shape, errors)
+    bar = _Progress(progress, len(params))
+    try:
+        outcomes = _run(function, params, executor, chunksize, bar, bool(resubmit))
+    finally:
+        bar.close()
+    values, result_shape, errs = _assemble(outcomes, shape, indices, params, dims)
+    result = SweepResult(values, dims, coords, fixed, result_shape, errs)
+    if errs and errors != "ignore":
+        message = _failure_summary(errs, len(params))
+        if errors == "raise" or len(errs) == len(params):
+            raise SweepFailure(message + ("" if errors == "raise" else
+                                          "; nothing succeeded"), result)
+        warnings.warn(message + "; pass errors='raise' to raise or errors='ignore' to only "
+                      "record them", SweepWarning, stacklevel=2)
+    return result
 
 
 # --------------------------------------------------------------------------- ready-made functions
