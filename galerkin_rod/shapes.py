@@ -64,6 +64,35 @@ class Shape:
     apical: np.ndarray
     basal: np.ndarray
 
+    def face_det(self):
+        """``det F`` on the apical and basal faces at the samples: ``1 +- (eps/2) mu^2 theta'``.
+
+        Section 2.1 with ``lambda mu = 1`` (the ``det F`` of
+        :meth:`galerkin_rod.energy.EnergyDensity.crease_margin`); a face is
+        folded over itself (the deformation is not injective there) where its
+        value is negative.  ``theta'`` is the second-order finite difference of
+        the sampled ``theta`` (``numpy.gradient``), so values within
+        ``O(dx^2)`` of 0 are not resolved.
+
+        Returns
+        -------
+        apical, basal : ndarray, shape (M,)
+        """
+        q = np.gradient(self.theta, self.x, edge_order=2)
+        half = 0.5 * self.eps * self.mu**2 * q
+        return 1.0 + half, 1.0 - half
+
+    @property
+    def crease_margin(self):
+        """``min_x 1 - (eps/2) mu^2 |theta'|`` over the samples: negative past the crease."""
+        apical, basal = self.face_det()
+        return float(min(apical.min(), basal.min()))
+
+    @property
+    def past_crease(self):
+        """Whether a face fibre has reversed somewhere (``crease_margin < 0``)."""
+        return self.crease_margin < 0.0
+
 
 def cumulative_integral(values, h):
     """``F_j = int_{x_0}^{x_j} f`` on a uniform grid of spacing ``h`` (fourth order).

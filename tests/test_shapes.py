@@ -134,6 +134,7 @@ def _shapes():
 
 
 def test_plot_fields_and_shapes_render(tmp_path):
+    import matplotlib.pyplot as plt
     from galerkin_rod.plotting import plot_fields, plot_shapes
     shapes = _shapes()
     fig, axes = plot_fields(shapes + [(shapes[0].x, shapes[0].mu, -shapes[0].theta)],
@@ -142,12 +143,48 @@ def test_plot_fields_and_shapes_render(tmp_path):
     np.testing.assert_array_equal(axes[1].get_lines()[1].get_ydata(), shapes[1].theta)
     fig.savefig(tmp_path / "fields.png", dpi=50)
     assert (tmp_path / "fields.png").stat().st_size > 1000
-    fig, ax = plot_shapes(shapes, labels=["a", "b"], spacing=0.3)
-    gids = [ln.get_gid() for ln in ax.get_lines()]
-    assert gids == ["midline", "apical", "basal"] * 2
-    assert ax.get_aspect() == 1.0
-    np.testing.assert_allclose(ax.get_lines()[4].get_ydata(), shapes[1].apical[1] - 0.3)
+    fig, axes = plot_shapes(shapes, labels=["a", "b"])
+    assert len(axes) == 2
+    for a, shape in zip(axes, shapes):
+        gids = [ln.get_gid() for ln in a.get_lines() if ln.get_gid() != "inverted"]
+        assert gids == ["midline", "apical", "basal"] and a.get_aspect() == 1.0
+        np.testing.assert_allclose(a.get_lines()[1].get_ydata(), shape.apical[1])
     fig.savefig(tmp_path / "shapes.png", dpi=50)
     assert (tmp_path / "shapes.png").stat().st_size > 1000
     with pytest.raises(ValueError, match="labels"):
         plot_shapes(shapes, labels=["only one"])
+    plt.close("all")
+
+
+# ---------------------------------------------------------------------- det F on the faces
+@pytest.mark.parametrize("mu0, A", [(1.0, 0.3), (3.56, 0.1), (3.56, 0.5), (2.0, -0.7)])
+def test_face_det_closed_form_and_geometry(mu0, A):
+    """theta = A sin 2 pi x at constant mu: det F = 1 +- (eps/2) mu^2 2 pi A cos 2 pi x."""
+    eps, m = 0.1, 4001
+    x = grid(m)
+    shape = deformed_shape(np.full(m, mu0), A * np.sin(TWO_PI * x), eps, x=x)
+    apical, basal = shape.face_det()
+    q = TWO_PI * A * np.cos(TWO_PI * x)
+    np.testing.assert_allclose(apical, 1 + 0.5 * eps * mu0**2 * q, atol=1e-5)
+    np.testing.assert_allclose(basal, 1 - 0.5 * eps * mu0**2 * q, atol=1e-5)
+    margin = 1 - 0.5 * eps * mu0**2 * TWO_PI * abs(A)
+    assert abs(shape.crease_margin - margin) < 1e-5
+    assert shape.past_crease == (margin < 0)
+    # geometry, independently: a face runs backwards (its tangent against a1) where det F < 0
+    a1 = np.array([np.cos(shape.theta), np.sin(shape.theta)])
+    for curve, det in ((shape.apical, apical), (shape.basal, basal)):
+        along = np.sum(np.gradient(curve, x, axis=1) * a1, axis=0)
+        clear = np.abs(det) > 1e-3
+        np.testing.assert_array_equal(np.sign(along[clear]), np.sign(det[clear]))
+
+
+def test_face_det_matches_the_galerkin_crease_margin():
+    """The modal rod evaluates theta' spectrally (GalerkinRod.crease_margin)."""
+    from galerkin_rod import CANONICAL, GalerkinRod
+    rod = GalerkinRod(CANONICAL, 16)
+    x = grid(2001)
+    for eta in (0.02, 0.08):
+        q = rod.equilibrium(eta)
+        shape = deformed_shape(q.mu(x), q.theta(x), CANONICAL.eps, x=x)
+        assert abs(shape.crease_margin - rod.crease_margin(q.a)) < 1e-5
+        assert shape.past_crease == (eta > 0.0494)          # crease at eta = 0.0493791 (docs)
