@@ -1,8 +1,9 @@
 """The notebooks in ``notebooks/`` run without error and are stored without outputs.
 
 Each notebook is executed by nbclient in a fresh ``python3`` kernel whose working
-directory is a temporary directory, with ``MPLBACKEND=Agg`` and this checkout
-first on ``PYTHONPATH``. nbformat, nbclient and ipykernel belong to the ``test``
+directory is a temporary directory, with Jupyter's inline matplotlib backend (what a
+reader sees: every figure a cell makes is displayed once, at the end of the cell) and
+this checkout first on ``PYTHONPATH``. nbformat, nbclient and ipykernel belong to the ``test``
 extra. If one is missing, these tests fail (they do not skip), so that CI cannot
 pass without running the notebooks.
 """
@@ -42,7 +43,8 @@ def _code_cells(nb):
 
 def _kernel_env():
     path = [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
-    return dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join(path))
+    return dict(os.environ, MPLBACKEND="module://matplotlib_inline.backend_inline",
+                PYTHONPATH=os.pathsep.join(path))
 
 
 def test_expected_notebooks_are_present():
@@ -62,6 +64,25 @@ def test_notebook_is_stored_without_outputs(name):
     assert nb.metadata.get("kernelspec", {}).get("name") == "python3"
 
 
+def _assert_each_figure_shown_once(name, nb):
+    """No cell displays the same image twice (a trailing ``fig`` after the inline show)."""
+    shown = 0
+    for i, cell in enumerate(nb.cells):
+        if cell.cell_type != "code":
+            continue
+        pngs = [o.data["image/png"] for o in cell.outputs
+                if o.output_type in ("display_data", "execute_result") and "image/png" in o.data]
+        shown += len(pngs)
+        if len(set(pngs)) != len(pngs):       # (not an assert: it would print the PNGs)
+            pytest.fail(f"{name}, cell {i}: the same figure is shown twice", pytrace=False)
+        texts = [o.data.get("text/plain", "") for o in cell.outputs
+                 if o.output_type == "execute_result" and "image/png" not in o.data]
+        if any(t.startswith("<Figure size") for t in texts):
+            pytest.fail(f"{name}, cell {i}: a figure is printed as text", pytrace=False)
+    if "plt." in "".join(c.source for c in nb.cells if c.cell_type == "code") and not shown:
+        pytest.fail(f"{name}: makes figures but displays none", pytrace=False)
+
+
 @pytest.mark.parametrize("name", NOTEBOOKS)
 def test_notebook_executes(name, tmp_path):
     nbclient = _require("nbclient")
@@ -74,5 +95,6 @@ def test_notebook_executes(name, tmp_path):
     errors = [o for c in cells for o in c.outputs if o.output_type == "error"]
     assert not errors, [f"{o.ename}: {o.evalue}" for o in errors]
     assert all(c.execution_count is not None for c in cells), "some code cells did not run"
+    _assert_each_figure_shown_once(name, nb)
     assert sorted(p.name for p in tmp_path.iterdir()) == [], \
         f"{name} wrote files into its working directory"
