@@ -457,24 +457,28 @@ def _points(dims, coords, fixed):
 
 # --------------------------------------------------------------------------- execution
 def _evaluate(function, params):
-    """Call ``function(params)``; return ``(True, float array)`` or ``(False, message)``.
+    """Call ``function(params)``: ``(True, float array)`` or ``(kind, message)``.
 
+    ``kind`` is ``"raised"`` or ``"invalid"`` (see :class:`SweepError`).
     ``SystemExit`` (``sys.exit`` in the function) is recorded like any
     exception; ``KeyboardInterrupt`` stops the sweep.
     """
     try:
         value = function(params)
-        arr = np.asarray(value)
-        if arr.dtype == object or not (np.issubdtype(arr.dtype, np.floating)
-                                       or np.issubdtype(arr.dtype, np.integer)
-                                       or arr.dtype == bool):
-            raise TypeError(f"the function returned {type(value).__name__} (dtype {arr.dtype}); "
-                            "sweep needs a real number or a fixed-shape real array")
-        return True, np.array(arr, dtype=float)
     except SystemExit as exc:
-        return False, f"SystemExit: the function called sys.exit({exc.code!r})"
+        return "raised", f"SystemExit: the function called sys.exit({exc.code!r})"
     except Exception as exc:   # recorded per point, never silently
-        return False, f"{type(exc).__name__}: {exc}"
+        return "raised", f"{type(exc).__name__}: {exc}"
+    try:
+        arr = np.asarray(value)
+        ok = arr.dtype != object and (np.issubdtype(arr.dtype, np.floating)
+                                      or np.issubdtype(arr.dtype, np.integer) or arr.dtype == bool)
+        if ok:
+            return True, np.array(arr, dtype=float)
+        why = f"the function returned {type(value).__name__} (dtype {arr.dtype})"
+    except Exception as exc:
+        why = f"the function returned {type(value).__name__} ({type(exc).__name__}: {exc})"
+    return "invalid", f"TypeError: {why}; sweep needs a real number or a fixed-shape real array"
 
 
 def _run_chunk(function, params, attempt=0):
@@ -524,10 +528,13 @@ _LOST = "lost"
 
 def _fresh_pool(template, n_workers):
     """A new ProcessPoolExecutor configured like ``template`` (which broke)."""
+    kwargs = {}
+    if getattr(template, "_max_tasks_per_child", None) is not None:
+        kwargs["max_tasks_per_child"] = template._max_tasks_per_child
     return cf.ProcessPoolExecutor(max_workers=n_workers,
                                   mp_context=getattr(template, "_mp_context", None),
                                   initializer=getattr(template, "_initializer", None),
-                                  initargs=getattr(template, "_initargs", ()))
+                                  initargs=getattr(template, "_initargs", ()), **kwargs)
 
 
 def _windowed_pass(function, params, ks, make_executor, width, outcomes, progress, attempt):
@@ -608,8 +615,8 @@ def _resubmit(function, params, lost, executor, outcomes, progress):
 def _run(function, params, executor, chunksize, progress, resubmit):
     """Outcomes of ``function`` at every Params, in input order.
 
-    An outcome is ``(True, array)``, ``(False, message)`` or, for a point
-    whose worker died, ``(_LOST, message)``.
+    An outcome is ``(True, array)`` or ``(kind, message)`` with ``kind`` one
+    of ``"raised"``, ``"invalid"`` and, for a point whose worker died, ``_LOST``.
     """
     total = len(params)
     outcomes = [None] * total
@@ -660,17 +667,14 @@ def _assemble(outcomes, shape, indices, params, dims):
     values = np.full(shape + result_shape, np.nan)
     errors = []
     for idx, p, (ok, out) in zip(indices, params, outcomes):
-        kind = "raised" if ok is False else "lost"
         if ok is True and out.shape != result_shape:
-            ok, kind, out = False, "invalid", (
+            ok, out = "invalid", (
                 f"ValueError: the function returned shape {out.shape}, but {result_shape} at "
                 f"{n_good} of {sum(counts.values())} successful grid points")
         if ok is True:
             values[idx] = out
         else:
-            if kind == "raised" and out.startswith("TypeError: the function returned"):
-                kind = "invalid"
-            errors.append(SweepError(tuple(idx), p, out, kind))
+            errors.append(SweepError(tuple(idx), p, out, ok))
     return values, tuple(result_shape), errors
 
 
