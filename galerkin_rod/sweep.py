@@ -331,13 +331,16 @@ class SweepResult:
         ImportError
             If pandas is not installed (``pip install "galerkin_rod[xarray]"``).
         ValueError
-            For results with more than one axis (use :meth:`to_xarray`), or a
-            wrong number of column names.
+            For results with more than one axis (use :meth:`to_xarray`), a sweep
+            without a swept axis, or a wrong number of column names.
         """
         pd = _optional_import("pandas", "SweepResult.to_pandas")
         if len(self.result_shape) > 1:
             raise ValueError(f"to_pandas needs a scalar or 1-D result, this sweep has result shape "
                              f"{self.result_shape}; use to_xarray()")
+        if not self.dims:
+            raise ValueError("to_pandas needs at least one swept axis (every parameter of this "
+                             "sweep is fixed); use values or to_xarray()")
         if len(self.dims) == 1:
             index = pd.Index(self.coords[self.dims[0]], name=self.dims[0])
         else:

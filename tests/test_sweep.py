@@ -350,6 +350,8 @@ def test_to_pandas_series_and_frame():
     assert list(df.columns) == ["eps", "gamma2"] and df.loc[3.0, "gamma2"] == 9.0
     with pytest.raises(ValueError, match="got 1 column names for results of length 2"):
         v.to_pandas(columns=["x"])
+    with pytest.raises(ValueError, match="at least one swept axis"):
+        sweep(sigma_c_of, {"eps": 0.1, "alpha": 0.2, "gamma": 5.0}).to_pandas()
 
 
 @pytest.mark.parametrize("method, module", [("to_xarray", "xarray"), ("to_pandas", "pandas")])
