@@ -19,14 +19,10 @@ second of spinning, so that first-call costs and the CPU clock do not land
 on the first rows).
 
 Methods (one line each in the chart)
-    * ``galerkin``: ``GalerkinRod(CANONICAL, N, compiled=False).equilibria(etas)``,
+    * ``galerkin``: ``GalerkinRod(CANONICAL, N).equilibria(etas)``,
       the core install (numpy only): the branch series at the pitchfork
       (:mod:`galerkin_rod.series`) predicts every amplitude, one batched
       Newton corrects them all;
-    * ``galerkin_fast``: the same with ``compiled=True`` (the optional extra
-      ``fast``: series recursion and Newton corrector compiled by numba,
-      :mod:`galerkin_rod._compiled`; compiled once before timing, as the
-      numba cache does for every later process);
     * ``galerkin_march``: the same rod with ``method="march"`` (one bordered
       Newton solve per amplitude-march step) -- the ablation that shows what
       the series buys;
@@ -78,7 +74,7 @@ import scipy
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from benchmarks.competitors.solve_bvp_rod import BVPRod  # noqa: E402
-from galerkin_rod import CANONICAL, GalerkinRod, _compiled  # noqa: E402
+from galerkin_rod import CANONICAL, GalerkinRod  # noqa: E402
 from galerkin_rod._blas import single_threaded_blas  # noqa: E402
 from galerkin_rod.equilibrium import solve_equilibrium  # noqa: E402
 
@@ -133,8 +129,8 @@ def job_bvp(etas, steps, tol, jac, n_nodes):
     return np.array([br.sigma_at(e) for e in etas]), max(pt.n_nodes for pt in br.points)
 
 
-def job_galerkin(etas, n, method="series", compiled=False):
-    rod = GalerkinRod(CANONICAL, n, compiled=compiled)
+def job_galerkin(etas, n, method="series"):
+    rod = GalerkinRod(CANONICAL, n)
     return np.array([q.sigma for q in rod.equilibria(etas, method=method)])
 
 
@@ -168,11 +164,6 @@ def measure(job, etas, ref, ref_rod):
     for n in GALERKIN_NS:
         t, sig = best_of(lambda: job_galerkin(etas, n))
         add("galerkin", dict(n_modes=n), t, error(sig))
-    if _compiled.available():
-        for n in GALERKIN_NS:
-            job_galerkin(etas, n, compiled=True)               # compile (or load the cache)
-            t, sig = best_of(lambda: job_galerkin(etas, n, compiled=True))
-            add("galerkin_fast", dict(n_modes=n), t, error(sig))
     for n in GALERKIN_MARCH_NS:
         t, sig = best_of(lambda: job_galerkin(etas, n, "march"))
         add("galerkin_march", dict(n_modes=n), t, error(sig))
@@ -249,7 +240,7 @@ def plot(rows, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    styles = {"galerkin": ("C0", "o", "-"), "galerkin_fast": ("C9", "D", "-"),
+    styles = {"galerkin": ("C0", "o", "-"),
               "galerkin_march": ("C0", "s", "--"),
               "galerkin_branch": ("C0", "^", ":"), "fd_banded": ("C2", "o", "-"),
               "fd_dense": ("C2", "s", "--"), "bvp_jac_n51": ("C3", "o", "-"),
@@ -271,7 +262,7 @@ def plot(rows, path):
         ratio = RATIOS.get(job, {})
         lines = []
         for comp in ("bvp_jac_n51", "fd_banded"):
-            for gal in ("galerkin", "galerkin_fast"):
+            for gal in ("galerkin",):
                 r = ratio.get(comp, {}).get(gal, {})
                 if not r:
                     continue
@@ -292,22 +283,11 @@ def plot(rows, path):
 RATIOS = {}
 
 
-def _numba_version():
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba.__version__
-
-
 def warm_up(seconds=1.0):
-    """Run the Galerkin jobs once per configuration (first-call costs: basis tables, numba
-    dispatch) and spin for ``seconds`` so that the CPU clock is up before the first timing."""
+    """Run the Galerkin jobs once per configuration (first-call costs: basis tables) and spin for ``seconds`` so that the CPU clock is up before the first timing."""
     for etas in JOBS.values():
         for n in GALERKIN_NS:
             job_galerkin(etas, n)
-            if _compiled.available():
-                job_galerkin(etas, n, compiled=True)
     end = time.perf_counter() + seconds
     while time.perf_counter() < end:
         job_galerkin(JOBS["points"], 8)
@@ -330,7 +310,7 @@ def main():
         comps = [v[0] for v in BVP_VARIANTS[job]] + ["galerkin_march"]
         if FiniteDifferenceRod is not None:
             comps += ["fd_dense", "fd_banded"] if job == "points" else ["fd_banded"]
-        gals = ["galerkin"] + (["galerkin_fast"] if _compiled.available() else [])
+        gals = ["galerkin"]
         RATIOS[job] = ratios(sel, gals, comps)
     result = dict(
         what="work-precision of the canonical branch to eta = 0.1; jobs: 'points' = sigma at "
@@ -357,7 +337,7 @@ def main():
         speed_ratio_at_equal_accuracy=RATIOS,
         machine=dict(platform=platform.platform(), cpus=os.cpu_count(),
                      numpy=np.__version__, scipy=scipy.__version__,
-                     numba=_numba_version(), python=platform.python_version()),
+                     python=platform.python_version()),
         rows=rows)
     os.makedirs(OUT, exist_ok=True)
     result["total_seconds"] = time.perf_counter() - t_start

@@ -1,20 +1,11 @@
-"""Array kernels shared by the interpreted path and the optional compiled path.
+"""Array kernels of the Galerkin hot path, shared by energy, galerkin and series.
 
-Every function here is plain numpy that the interpreter runs as it is and that
-numba can compile unchanged (:mod:`galerkin_rod._compiled` does so when numba
-is installed): one text for both, so the compiled path cannot drift from the
-interpreted one.
-
-* :func:`monomials`, :func:`bilinear`, :func:`jet_conv`, :func:`jet_commit`
-  and :func:`series_recursion` are the bodies of
-  ``energy._PolySet.monomials``, ``galerkin._DenseOperators.bilinear``,
-  ``energy.GradientJet`` and ``series.branch_series``; the interpreter runs
-  them there.
-* :func:`newton_targets` (the bordered Newton method at fixed eta, one target
-  after the other) is used only compiled: interpreted, its per-target loop is
-  slower than the batched numpy Newton of
-  :func:`galerkin_rod.continuation.newton_equilibria`, which it mirrors
-  (tests/test_compiled.py checks that both give the same equilibria).
+* :func:`monomials` and :func:`powers`: the power tables of
+  ``energy._PolySet.monomials``;
+* :func:`bilinear`: the Hessian assembly of ``galerkin._DenseOperators.bilinear``;
+* :func:`jet_conv`, :func:`jet_commit`: the Taylor-mode steps of
+  ``energy.GradientJet``;
+* :func:`series_recursion`: the loop of ``series.branch_series``.
 
 Conventions: grid arrays are slot-major, ``(xi, xi', theta')`` stacked as
 ``3 M`` rows; the nine partials of ``w0`` and of ``w_sigma`` are ordered
@@ -23,14 +14,6 @@ Conventions: grid arrays are slot-major, ``(xi, xi', theta')`` stacked as
 from __future__ import annotations
 
 import numpy as np
-
-#: status codes of :func:`newton_targets` (see ``galerkin.GalerkinRod.newton_equilibria``)
-CONVERGED, MAX_ITER, NAN, DOMAIN, HALVINGS = 0, 1, 2, 3, 4
-#: compiled, the bordered systems up to this size are factorised by :func:`_lu_factor` (kept for
-#: chord steps), larger ones solved by LAPACK each step: the loop LU is faster below about 30
-#: unknowns, LAPACK's 2-5 times faster from 50 (measured in numba 0.68: 3.1 vs 4.6 us at 21,
-#: 58 vs 26 us at 65)
-LU_MAX_SIZE = 32
 
 
 def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
@@ -96,19 +79,6 @@ def bilinear(V, D, Yt, Dt, dw):
 def jet_conv(YL, YR, k):
     """Cauchy sums ``sum_{j=1}^{k-1} YL[j] YR[k-j]`` of the jet operands, ``(L, M)``."""
     return (YL[1:k] * YR[k - 1:0:-1]).sum(axis=0)
-
-
-def jet_conv_loops(YL, YR, k):
-    """:func:`jet_conv` as loops: what the compiled path uses instead (the array
-    expression allocates a ``(k - 1, L, M)`` temporary; compiled, the loops are
-    3 times faster; interpreted, far slower)."""
-    nL, M = YL.shape[1], YL.shape[2]
-    out = np.zeros((nL, M))
-    for j in range(1, k):
-        for c in range(nL):
-            for m in range(M):
-                out[c, m] += YL[j, c, m] * YR[k - j, c, m]
-    return out
 
 
 def jet_commit(Y, YL, YR, G, Lrows, Rrows, k, zk, rest):
@@ -180,203 +150,3 @@ def series_recursion(order, sc, c, B, KL, KR, y0, Tconv, G, Lrows, Rrows, n_node
         v = y[n_nodes + 3:].ravel()
         Q[k] = KL @ v if fused else KL @ (KR @ v)
     return A, s[:order].copy()
-
-
-# ---------------------------------------------------------------- compiled Newton only
-def _grid_monomials(a, mu0, B, M, E, kmin, kmax, pmax, qmax):
-    """``(ok, monomials)`` of the state ``a`` on the grid (``ok`` False outside mu > 0)."""
-    z = B @ a
-    for m in range(3 * M):
-        if not np.isfinite(z[m]):
-            return False, np.empty((0, 0))
-    mu = mu0 + z[:M]
-    for m in range(M):
-        if not mu[m] > 0.0:
-            return False, np.empty((0, 0))
-    return True, monomials(E, kmin, kmax, pmax, qmax, mu, z[M:2 * M], z[2 * M:])
-
-
-def _maxabs(r):
-    out = 0.0
-    for v in r:
-        if not np.isfinite(v):
-            return np.inf
-        out = max(out, abs(v))
-    return out
-
-
-def _residual(a, sigma, eta, mono, C1, Bt, W3, ell):
-    """``(B^T W (w0 + sigma w_sigma)_first, l . a - eta)``; ``C1``: first-partial rows (6, nm)."""
-    n = a.size
-    P = C1 @ mono
-    r = np.empty(n + 1)
-    r[:n] = Bt @ ((P[0:3] + sigma * P[3:6]).ravel() * W3)
-    r[n] = ell @ a - eta
-    return r
-
-
-def _lu_factor(J):
-    """In-place LU with partial pivoting of a small square matrix; returns the pivots."""
-    n = J.shape[0]
-    piv = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        p = k
-        big = abs(J[k, k])
-        for i in range(k + 1, n):
-            if abs(J[i, k]) > big:
-                big = abs(J[i, k])
-                p = i
-        if big == 0.0 or not np.isfinite(big):
-            raise np.linalg.LinAlgError("singular bordered Jacobian")
-        piv[k] = p
-        if p != k:
-            for j in range(n):
-                J[k, j], J[p, j] = J[p, j], J[k, j]
-        inv = 1.0 / J[k, k]
-        for i in range(k + 1, n):
-            f = J[i, k] * inv
-            J[i, k] = f
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    J[i, j] -= f * J[k, j]
-    return piv
-
-
-def _lu_solve(LU, piv, b):
-    n = b.size
-    x = b.copy()
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            x[k], x[p] = x[p], x[k]
-    for i in range(n):
-        acc = x[i]
-        for j in range(i):
-            acc -= LU[i, j] * x[j]
-        x[i] = acc
-    for i in range(n - 1, -1, -1):
-        acc = x[i]
-        for j in range(i + 1, n):
-            acc -= LU[i, j] * x[j]
-        x[i] = acc / LU[i, i]
-    return x
-
-
-def newton_targets(A0, s0, etas, mu0, B, Bt, w, ell, E, kmin, kmax, pmax, qmax, C1, C2, V, D,
-                   Yt, Dt, tol, max_iter, polish_steps):
-    """Bordered Newton at fixed eta for each row of ``A0`` (Galerkin, truncated surface).
-
-    The residual is ``(B^T W (P0 + sigma P1)[:3], l . a - eta)``; the
-    Jacobian ``[[H, g_sigma], [l, 0]]`` is kept (chord steps) while the
-    residual halves, refreshed otherwise; a rejected step with a fresh
-    Jacobian is halved (up to 5 times); after reaching ``tol`` up to
-    ``polish_steps`` steps are taken while they halve the residual, none if
-    it is already ``1e-3 tol`` (the rules of
-    :func:`galerkin_rod.continuation.newton_equilibria`).
-
-    ``C1`` (6 rows: first partials of ``w0`` then ``w_sigma``) and ``C2``
-    (12 rows: the pairs of ``w0`` then ``w_sigma``) are the coefficient rows
-    of ``EnergyDensity.affine_polyset``.
-
-    Returns ``(Z, res, iters, status)``: states ``(a, sigma)`` (valid where
-    ``status == CONVERGED``), residuals, Newton steps, status codes.
-    A singular Jacobian raises LinAlgError (from :func:`_lu_factor` or LAPACK).
-    """
-    T, n = A0.shape
-    M = w.size
-    final = 1e-3 * tol
-    Z = np.zeros((T, n + 1))
-    res = np.full(T, np.inf)
-    iters = np.zeros(T, dtype=np.int64)
-    status = np.full(T, MAX_ITER, dtype=np.int64)
-    W3 = np.empty(3 * M)
-    W3[:M] = w
-    W3[M:2 * M] = w
-    W3[2 * M:] = w
-    J = np.zeros((n + 1, n + 1))
-    small = n + 1 <= LU_MAX_SIZE
-    LU = np.zeros((n + 1, n + 1))
-    piv = np.zeros(n + 1, dtype=np.int64)
-    for t in range(T):
-        z = np.empty(n + 1)
-        z[:n] = A0[t]
-        z[n] = s0[t]
-        ok, mono = _grid_monomials(z[:n], mu0, B, M, E, kmin, kmax, pmax, qmax)
-        if not ok:
-            status[t] = DOMAIN
-            continue
-        r = _residual(z[:n], z[n], etas[t], mono, C1, Bt, W3, ell)
-        rn = _maxabs(r)
-        has_jac = False
-        fresh = False
-        half = 1.0
-        polish = -1
-        it = 0
-        why = MAX_ITER
-        while True:
-            if polish < 0 and rn <= tol:
-                polish = 0
-            if polish >= polish_steps or rn <= final:
-                break
-            if polish < 0 and (it >= max_iter or not np.isfinite(rn)):
-                why = MAX_ITER if np.isfinite(rn) else NAN
-                break
-            if not has_jac:
-                P2 = C2 @ mono
-                d = (P2[0:6] + z[n] * P2[6:12]) * w
-                J[:n, :n] = bilinear(V, D, Yt, Dt, d)
-                J[:n, n] = Bt @ ((C1[3:6] @ mono).ravel() * W3)
-                J[n, :n] = ell
-                J[n, n] = 0.0
-                if not np.isfinite(J).all():
-                    why = NAN
-                    break
-                if small:                      # own LU: faster than LAPACK's overhead here
-                    LU[:, :] = J
-                    piv = _lu_factor(LU)
-                has_jac = True
-                fresh = True
-            trial = z - half * (_lu_solve(LU, piv, r) if small else np.linalg.solve(J, r))
-            okt, mt = _grid_monomials(trial[:n], mu0, B, M, E, kmin, kmax, pmax, qmax)
-            pol = polish >= 0
-            if not okt:
-                if not fresh:                  # retry with a fresh Jacobian first
-                    has_jac = False
-                    continue
-                half *= 0.5
-                if half < 0.5 ** 5:
-                    why = DOMAIN
-                    break
-                continue
-            rt = _residual(trial[:n], trial[n], etas[t], mt, C1, Bt, W3, ell)
-            rtn = _maxabs(rt)
-            accept = np.isfinite(rtn) and (rtn < rn or (pol and rtn <= rn))
-            halved = rtn < 0.5 * rn
-            if accept:
-                z, r, rn, mono = trial, rt, rtn, mt
-                half = 1.0
-                fresh = False
-                if not pol:
-                    it += 1
-                    if not halved:             # slow contraction: refresh
-                        has_jac = False
-                elif halved:
-                    polish += 1
-            if pol and not (accept and halved):
-                polish = polish_steps          # polishing stalled or ended
-            elif not accept and not pol:
-                if not fresh:                  # rejected chord step: refresh
-                    has_jac = False
-                else:                          # rejected Newton step: halve it
-                    half *= 0.5
-                    if half < 0.5 ** 5:
-                        why = HALVINGS
-                        break
-        res[t] = rn
-        iters[t] = it
-        if rn <= tol:
-            status[t] = CONVERGED
-            Z[t] = z
-        else:
-            status[t] = why
-    return Z, res, iters, status

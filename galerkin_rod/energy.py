@@ -101,10 +101,10 @@ class _PolySet:
     (:func:`_union_template`) and shared by every density.
     """
 
-    __slots__ = ("exps", "C", "_E", "_krange", "_pqmax", "indices", "_split")
+    __slots__ = ("exps", "C", "_E", "_krange", "_pqmax", "indices")
 
     def __init__(self, exps, C):
-        self.exps, self.C, self.indices, self._split = exps, C, None, None
+        self.exps, self.C, self.indices = exps, C, None
         self._E = np.array(exps, dtype=np.int64).reshape(-1, 3)
         k = self._E[:, 0]
         self._krange = (min(0, int(k.min(initial=0))), max(0, int(k.max(initial=0))))
@@ -115,7 +115,7 @@ class _PolySet:
         out = _PolySet.__new__(_PolySet)
         out.exps, out.C, out._E, out._krange, out._pqmax = (self.exps, C, self._E, self._krange,
                                                              self._pqmax)
-        out.indices = out._split = None
+        out.indices = None
         return out
 
     def monomials(self, mu, p, q):

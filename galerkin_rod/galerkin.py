@@ -38,7 +38,7 @@ import numpy as np
 import scipy.linalg
 from scipy.linalg.lapack import dgesv as _dgesv, dpotrf as _dpotrf
 
-from . import _compiled, _kernels
+from . import _kernels
 from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
@@ -78,36 +78,6 @@ BATCH_FFT_WORK = 96
 
 
 TRANSFORMS = ("auto", "dense", "fft")
-
-#: ``compiled="auto"`` uses the compiled Newton kernel for ``n_modes <=
-#: COMPILED_NEWTON_MAX_N``: it assembles one dense Hessian per target (O(N^2 M)), so
-#: beyond it the interpreted batch with FFT moments wins.  benchmarks/bench_compiled.py:
-#: compiled 1.2-6 times faster on 4 and 40 targets for N = 4..32, slower at N = 40-64
-#: on 4 targets.
-COMPILED_NEWTON_MAX_N = 32
-
-#: NewtonResult status and reason of the compiled kernel's failure codes
-_COMPILED_FAILURES = {
-    _kernels.MAX_ITER: ("max_iter", "no convergence in {it} iterations (residual {res:.2e} > "
-                                    "tol {tol:.1e})"),
-    _kernels.NAN: ("nan", "non-finite residual or Jacobian after {it} iterations"),
-    _kernels.DOMAIN: ("domain", "the state is outside the admissible set mu > 0 (or gives "
-                                "non-finite fields) after {it} iterations: the initial guess, "
-                                "or every step even when halved 5 times"),
-    _kernels.HALVINGS: ("max_iter", "no decrease of the residual after 5 step halvings"),
-}
-
-
-def _split_rows(poly):
-    """``(C1, C2)``: the first-partial and the pair rows of an ``affine_polyset(_FIRST + _PAIRS)``
-    (w0 rows, then w_sigma rows), contiguous, cached on the polyset."""
-    split = poly._split
-    if split is None:
-        C = poly.C
-        split = poly._split = (np.ascontiguousarray(C[[0, 1, 2, 9, 10, 11]]),
-                               np.ascontiguousarray(C[[3, 4, 5, 6, 7, 8, 12, 13, 14, 15, 16, 17]]))
-    return split
-
 
 def _batch_fft(n_modes, T):
     """Whether :meth:`GalerkinRod.hessian_batch` takes the FFT route for T states."""
@@ -434,20 +404,15 @@ class GalerkinRod:
         ``n_modes >= FFT_CROSSOVER_N``.
     n_quad : int, optional
         Quadrature points (default: the smallest FFT-friendly ``M > 4 N``).
-    compiled : {"auto", True, False}
-        Whether the branch series and the batched Newton corrector of
-        :meth:`equilibria` run compiled by numba (optional extra ``fast``;
-        :mod:`galerkin_rod._compiled`).  ``"auto"`` (default): compiled
-        when numba is installed (and ``GALERKIN_ROD_JIT`` is not ``0``),
-        the Newton kernel only for the truncated surface and
-        ``n_modes <= COMPILED_NEWTON_MAX_N``; ``True`` requires numba;
-        ``False`` never compiles.  Same equilibria to rounding either way.
+    compiled : optional
+        Deprecated and ignored (a DeprecationWarning when given): the
+        numba path was removed (docs/galerkin.md, section 3b); the
+        argument goes in the next release.
 
     Raises
     ------
     ValueError
-        On an invalid ``n_modes``, ``surface``, ``transform``, ``n_quad`` or
-        ``compiled``.
+        On an invalid ``n_modes``, ``surface``, ``transform`` or ``n_quad``.
 
     Notes
     -----
@@ -457,16 +422,16 @@ class GalerkinRod:
     """
 
     def __init__(self, params, n_modes=None, surface="truncated", transform="auto", n_quad=None,
-                 compiled="auto"):
+                 compiled=None):
         if not isinstance(params, Params):
             raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
         if transform not in TRANSFORMS:
             raise ValueError(f"transform = {transform!r} is not one of {TRANSFORMS}")
-        if not (compiled is True or compiled is False
-                or (isinstance(compiled, str) and compiled == "auto")):
-            raise ValueError(f"compiled = {compiled!r} is not one of ('auto', True, False)")
-        self.compiled = compiled
-        self._kern = None           # resolved on first use (importing numba takes 0.3 s)
+        if compiled is not None:
+            import warnings
+            warnings.warn("GalerkinRod(compiled=...) is ignored and will be removed: the numba "
+                          "path was removed (docs/galerkin.md, section 3b)", DeprecationWarning,
+                          stacklevel=2)
         self.params = params
         self.density = EnergyDensity(params, surface)
         self.surface = surface
@@ -591,63 +556,6 @@ class GalerkinRod:
     def gradient_sigma(self, a):
         """``d/dsigma`` of the gradient (E is affine in sigma)."""
         return self.gradient(a, 0.0, sigma_part=True)
-
-    # -- the compiled path -------------------------------------------------------
-    def compiled_kernels(self):
-        """The compiled kernels of :mod:`galerkin_rod._compiled`, or ``None`` (interpreted).
-
-        Raises ImportError if ``compiled=True`` and numba is missing (or
-        ``CompileFailed`` if a kernel failed to compile earlier).
-        """
-        if self.compiled is False:
-            return None
-        kern = self._kern
-        if kern is None:
-            kern = self._kern = _compiled.kernels(required=self.compiled is True) or False
-        return kern or None
-
-    @single_threaded_blas
-    def newton_equilibria(self, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_steps=1):
-        """Batched bordered Newton at fixed amplitudes (the corrector of :meth:`equilibria`).
-
-        :func:`galerkin_rod.continuation.newton_equilibria` (interpreted,
-        batched), or its compiled twin :func:`galerkin_rod._kernels.newton_targets`
-        for the truncated surface with ``n_modes <= COMPILED_NEWTON_MAX_N`` when
-        :meth:`compiled_kernels` is available; same rules, same results to
-        rounding.  A singular Jacobian in the compiled kernel reruns the
-        interpreted one, which reports it; so does a kernel numba cannot
-        compile (:class:`galerkin_rod._compiled.CompileFailed`, raised instead
-        if ``compiled=True``).
-
-        Returns
-        -------
-        list of NewtonResult
-        """
-        from .continuation import batch_results, batch_targets, newton_equilibria
-        kern = self.compiled_kernels()
-        if kern is None or self.surface != "truncated" or self.n_modes > COMPILED_NEWTON_MAX_N:
-            return newton_equilibria(self, A0, sigma0, etas, tol=tol, max_iter=max_iter,
-                                     polish_steps=polish_steps)
-        A0, s0, etas = batch_targets(self, A0, sigma0, etas)
-        max_iter = int(check_scalar("max_iter", max_iter, lo=1))
-        polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
-        poly = self.density.affine_polyset(_FIRST + _PAIRS)
-        ops = self._ops
-        try:
-            Z, res, iters, status = kern.newton_targets(
-                A0, s0, etas, float(self.mu0), ops.B, ops.Bt, ops.w, self.amplitude_vector(),
-                poly._E, *poly._krange, *poly._pqmax, *_split_rows(poly), ops.V, ops.D, ops.Yt,
-                ops.Dt, float(tol), max_iter, polish_steps)
-        except (np.linalg.LinAlgError, _compiled.CompileFailed) as exc:
-            if isinstance(exc, _compiled.CompileFailed) and self.compiled is True:
-                raise
-            return newton_equilibria(self, A0, s0, etas, tol=tol, max_iter=max_iter,
-                                     polish_steps=polish_steps)
-        def failure(t, it, r):
-            kind, why = _COMPILED_FAILURES[int(status[t])]
-            return kind, why.format(it=it, res=r, tol=tol)
-
-        return batch_results(Z, res, iters, etas, status == _kernels.CONVERGED, failure)
 
     # -- batches of states (used by the batched Newton of the series predictor) -------
     def _batch_partials(self, A):

@@ -19,8 +19,7 @@ linear system with the *same* matrix
 amplitude functional, and ``T_k`` the ``eta^k`` coefficient of the gradient
 computed from the orders below ``k`` (a Taylor-mode evaluation of the
 energy density: the jet plan of :class:`galerkin_rod.energy.GradientJet`,
-run by :func:`galerkin_rod._kernels.series_recursion`, compiled when numba
-is installed).  The matrix is
+run by :func:`galerkin_rod._kernels.series_recursion`).  The matrix is
 regular because the crossing is transversal (``u_c . H_sigma u_c != 0``,
 eq. (fab)).  One factorisation therefore gives the branch to any order;
 this is the asymptotic numerical method (ANM) of Cochelin, Damil and
@@ -43,7 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._blas import single_threaded_blas
-from . import _compiled, _kernels
+from . import _kernels
 from .params import check_scalar
 
 __all__ = ["BranchSeries", "branch_series", "series_equilibria", "DEFAULT_ORDER", "REACH_DELTA"]
@@ -181,16 +180,8 @@ def branch_series(d, order=DEFAULT_ORDER):
     else:                                 # large bases: two cheaper products
         KL, KR = np.ascontiguousarray(Kinv), BtW
     plan = d.density._jet_plan(d.mu0)
-    args = (order, sc, c, np.ascontiguousarray(B), KL, KR, plan.y0, plan.Tconv, plan.G, plan.L,
-            plan.R, plan.n_nodes)
-    compiled = getattr(d, "compiled_kernels", None)
-    kern = compiled() if compiled else None
-    try:
-        A, s = (kern.series_recursion if kern else _kernels.series_recursion)(*args)
-    except _compiled.CompileFailed:
-        if getattr(d, "compiled", None) is True:
-            raise
-        A, s = _kernels.series_recursion(*args)
+    A, s = _kernels.series_recursion(order, sc, c, np.ascontiguousarray(B), KL, KR, plan.y0,
+                                     plan.Tconv, plan.G, plan.L, plan.R, plan.n_nodes)
     return BranchSeries(s, A, order, d, null_res)
 
 
@@ -259,9 +250,8 @@ def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, p
         seeds = sign * reach * np.array([0.9, 1.0])
         targets = np.concatenate([targets, seeds[np.abs(seeds) > np.abs(targets[-1:]).max(initial=0)]])
     A0 = ser.a(targets)
-    newton = getattr(d, "newton_equilibria", None) or (lambda *a, **k: newton_equilibria(d, *a, **k))
-    results = newton(A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
-                     polish_steps=polish_steps) if targets.size else []
+    results = newton_equilibria(d, A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
+                                polish_steps=polish_steps) if targets.size else []
     found = {}
     ok = [i for i, res in enumerate(results) if res.converged]
     if ok:                                        # corrections must be small against the state
