@@ -8,29 +8,90 @@ Layers (data flows one way)::
                      -> shapes, plotting, cli
 
 Equation labels in docstrings refer to the paper (``shared/paper.tex``).
+
+``import galerkin_rod`` imports only :mod:`galerkin_rod.params` (and numpy);
+every other public name is imported from its module on first access (PEP 562
+``__getattr__``), so a quick ``gr.sigma_c(...)`` never loads scipy's
+linear algebra, pyfftw, dask or matplotlib (``benchmarks/bench_import.py``,
+``tests/test_import.py``).
 """
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING
+
 from .params import CANONICAL, Params
-from .energy import EnergyDensity
-from .analytic import (critical_mode, critical_values, kras_softening, mu0, mu0_approx, sigma_c,
-                       sigma_of_omega, stiffnesses)
-from .pitchfork import Pitchfork, pitchfork
-from .basis import FourierDirichletBasis, LegendreDirichletBasis
-from .galerkin import GalerkinRod
-from .reduction import modal_pitchfork
-from .continuation import ContinuationSettings, newton_equilibrium, trace_branch
-from .branch import Branch, Event
-from .equilibrium import Equilibrium, EquilibriumError
-from .first_integrals import FirstIntegralRod
-from .shapes import Shape, deformed_shape
-from .sweep import SweepResult, sweep
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "CANONICAL", "Params", "EnergyDensity", "critical_mode", "critical_values", "kras_softening",
-    "mu0", "mu0_approx", "sigma_c", "sigma_of_omega", "stiffnesses", "Pitchfork", "pitchfork",
-    "FourierDirichletBasis", "LegendreDirichletBasis", "GalerkinRod", "modal_pitchfork",
-    "ContinuationSettings", "newton_equilibrium", "trace_branch", "Branch", "Event",
-    "Equilibrium", "EquilibriumError", "FirstIntegralRod", "Shape", "deformed_shape",
-    "SweepResult", "sweep",
-]
+#: public name -> the module that defines it (imported on first access)
+_LAZY = {
+    "EnergyDensity": "energy",
+    **dict.fromkeys(("critical_mode", "critical_values", "kras_softening", "mu0", "mu0_approx",
+                     "sigma_c", "sigma_of_omega", "stiffnesses"), "analytic"),
+    **dict.fromkeys(("Pitchfork", "pitchfork"), "pitchfork"),
+    **dict.fromkeys(("FourierDirichletBasis", "LegendreDirichletBasis"), "basis"),
+    "GalerkinRod": "galerkin",
+    "modal_pitchfork": "reduction",
+    **dict.fromkeys(("ContinuationSettings", "newton_equilibrium", "trace_branch"),
+                    "continuation"),
+    **dict.fromkeys(("Branch", "Event"), "branch"),
+    **dict.fromkeys(("Equilibrium", "EquilibriumError"), "equilibrium"),
+    "FirstIntegralRod": "first_integrals",
+    **dict.fromkeys(("Shape", "deformed_shape"), "shapes"),
+    **dict.fromkeys(("SweepResult", "sweep"), "sweep"),
+}
+
+__all__ = ["CANONICAL", "Params", *_LAZY]
+
+#: the submodules, reachable as attributes (``gr.series``) as after an eager import
+_SUBMODULES = ("analytic", "basis", "branch", "cli", "continuation", "energy", "equilibrium",
+               "finite_differences", "first_integrals", "galerkin", "params", "pitchfork",
+               "plotting", "reduction", "series", "shapes", "sweep")
+
+
+def __getattr__(name):
+    """Import the module of a public name on first access (PEP 562), and keep the name."""
+    module = _LAZY.get(name)
+    if module is None:
+        if name in _SUBMODULES:
+            return importlib.import_module(f".{name}", __name__)
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__) | set(_SUBMODULES))
+
+
+class _Package(types.ModuleType):
+    """The package module: importing the submodules ``pitchfork`` and ``sweep`` (which the
+    import system binds as package attributes) must not hide the functions of those names."""
+
+    def __setattr__(self, name, value):
+        if isinstance(value, types.ModuleType) and _LAZY.get(name) == name:
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
+    from .analytic import (critical_mode, critical_values, kras_softening, mu0, mu0_approx,
+                           sigma_c, sigma_of_omega, stiffnesses)
+    from .basis import FourierDirichletBasis, LegendreDirichletBasis
+    from .branch import Branch, Event
+    from .continuation import ContinuationSettings, newton_equilibrium, trace_branch
+    from .energy import EnergyDensity
+    from .equilibrium import Equilibrium, EquilibriumError
+    from .first_integrals import FirstIntegralRod
+    from .galerkin import GalerkinRod
+    from .pitchfork import Pitchfork, pitchfork
+    from .reduction import modal_pitchfork
+    from .shapes import Shape, deformed_shape
+    from .sweep import SweepResult, sweep

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .params import Params, check_array, check_scalar
 
@@ -483,6 +482,8 @@ def _secsol_root(r, k):
     """k-th positive root z of tan z = z r / (4 z^2 + r), z in (k pi, k pi + pi/2)."""
     # multiply through by cos z (> 0 on the bracket) to avoid the poles of tan
     h = lambda z: math.sin(z) * (4.0 * z * z + r) - z * r * math.cos(z)
+    from scipy.optimize import brentq       # only here: import galerkin_rod stays light
+
     lo, hi = k * math.pi, k * math.pi + 0.5 * math.pi
     return brentq(h, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
 

@@ -42,13 +42,6 @@ from numpy.polynomial import legendre as npleg
 
 from .params import check_array, check_scalar
 
-try:  # pyfftw is optional at import time (COMMON standards)
-    import pyfftw
-    import pyfftw.builders as _fftw_builders
-except ImportError:  # pragma: no cover - exercised only without pyfftw
-    pyfftw = None
-    _fftw_builders = None
-
 __all__ = [
     "FourierDirichletBasis",
     "LegendreDirichletBasis",
@@ -59,13 +52,33 @@ __all__ = [
 _TWO_PI = 2.0 * math.pi
 
 
+#: pyfftw's scipy.fft backend module (``pyfftw.interfaces.scipy_fft``), ``False`` without
+#: pyfftw, ``None`` until the first FFT asks for it: importing pyfftw imports dask.array when
+#: dask is installed, so it happens only where an FFT runs, never in ``import galerkin_rod``
+_FFTW = None
+
+
+def _fftw():
+    """``pyfftw.interfaces.scipy_fft`` (with its plan cache on), or ``None`` without pyfftw."""
+    global _FFTW
+    if _FFTW is None:
+        try:
+            from pyfftw.interfaces import cache, scipy_fft
+        except ImportError:  # pragma: no cover - exercised only without pyfftw
+            _FFTW = False
+        else:
+            cache.enable()
+            _FFTW = scipy_fft
+    return _FFTW or None
+
+
 def fft_backend():
     """Name of the FFT library in use: ``"pyfftw"`` or ``"scipy"`` (fallback)."""
-    return "pyfftw" if pyfftw is not None else "scipy"
+    return "pyfftw" if _fftw() is not None else "scipy"
 
 
 class RealFFT:
-    """Planned real FFTs of arrays of shape ``(rows, M)`` along the last axis.
+    """Real FFTs of arrays of shape ``(rows, M)`` along the last axis.
 
     ``forward(f)`` returns ``F_m = (1/M) sum_j f_j exp(-2 pi i m j / M)``,
     ``m = 0..M//2`` (so ``Re F_m`` and ``-Im F_m`` are the trapezoid
@@ -73,37 +86,29 @@ class RealFFT:
     ``backward(F)`` is its inverse for Hermitian data,
     ``f_j = sum_m F_m exp(2 pi i m j / M)`` over all ``m`` (no scaling).
 
-    Uses pyfftw (plans built once per shape) when it is installed and
-    ``scipy.fft`` otherwise; both give the same numbers to rounding.
+    The transforms are ``scipy.fft``'s ``rfft``/``irfft`` with pyfftw's
+    scipy.fft backend (``pyfftw.interfaces.scipy_fft``, FFTW plans cached)
+    when pyfftw is installed, scipy's own otherwise; both give the same
+    numbers to rounding.  pyfftw is imported by the first ``RealFFT``.
     """
 
     def __init__(self, n, rows):
         self.n = int(check_scalar("n", n, lo=1))
         self.rows = int(check_scalar("rows", rows, lo=1))
-        self.backend = fft_backend()
-        if self.backend == "pyfftw":
-            real = pyfftw.empty_aligned((self.rows, self.n), dtype="float64")
-            cplx = pyfftw.empty_aligned((self.rows, self.n // 2 + 1), dtype="complex128")
-            self._fwd = _fftw_builders.rfft(real, axis=-1, threads=1,
-                                            planner_effort="FFTW_ESTIMATE")
-            self._bwd = _fftw_builders.irfft(cplx, n=self.n, axis=-1, threads=1,
-                                             planner_effort="FFTW_ESTIMATE")
+        fftw = _fftw()
+        self.backend = "scipy" if fftw is None else "pyfftw"
+        self._rfft, self._irfft = (scipy.fft.rfft, scipy.fft.irfft) if fftw is None else (
+            fftw.rfft, fftw.irfft)
 
     def forward(self, f):
         """Normalised real DFT of ``f`` (shape ``(rows, M)``)."""
-        if self.backend == "pyfftw":
-            out = self._fwd(f).copy()
-        else:
-            out = scipy.fft.rfft(f, axis=-1)
+        out = self._rfft(f, axis=-1)
         out *= 1.0 / self.n
         return out
 
     def backward(self, F):
         """Inverse of :meth:`forward` (shape ``(rows, M//2 + 1)`` in)."""
-        if self.backend == "pyfftw":
-            out = self._bwd(F).copy()
-        else:
-            out = scipy.fft.irfft(F, n=self.n, axis=-1)
+        out = self._irfft(F, n=self.n, axis=-1)
         out *= self.n
         return out
 

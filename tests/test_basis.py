@@ -128,10 +128,10 @@ def test_realfft_backends_agree(monkeypatch):
     f = rng.standard_normal((2, 40))
     out = {}
     for name in ("pyfftw", "scipy"):
-        if name == "pyfftw" and basis_mod.pyfftw is None:
+        if name == "pyfftw" and basis_mod.fft_backend() != "pyfftw":
             continue
         if name == "scipy":
-            monkeypatch.setattr(basis_mod, "pyfftw", None)
+            monkeypatch.setattr(basis_mod, "_FFTW", False)
         t = RealFFT(40, 2)
         assert t.backend == name
         F = t.forward(f)
