@@ -251,3 +251,58 @@ def test_bad_input_raises_naming_parameter_value_range(f, name, args, value, rng
 def test_not_a_number_raises():
     with pytest.raises(ValueError, match="eps"):
         mu0("thin", 0.2, 1.0)
+
+
+# ------------------------------------------------------------------ the scalar fast path
+def test_python_floats_take_the_fast_path(monkeypatch):
+    """Python floats skip the generic validation (_checked) and the array machinery."""
+    from galerkin_rod import analytic
+
+    def no(*args):
+        raise AssertionError("the fast path was not taken")
+
+    monkeypatch.setattr(analytic, "_checked", no)
+    assert analytic.sigma_c(0.1, 0.2, 5.0) == pytest.approx(0.2707, abs=5e-5)
+    assert analytic.mu0(0.1, 0.2, 5.0) == pytest.approx(3.560308, abs=1e-6)
+    with pytest.raises(AssertionError):                 # other scalar types: validated
+        analytic.sigma_c(np.float64(0.1), 0.2, 5.0)
+
+
+@given(EPS_ALL, ALPHA_ALL, GAMMA_ALL)
+def test_fast_path_equals_numpy_scalars_ints_and_arrays(eps, alpha, gamma):
+    for f in (mu0, sigma_c):
+        fast = f(eps, alpha, gamma)
+        assert type(fast) is np.float64
+        assert f(np.float64(eps), np.float64(alpha), np.float64(gamma)) == fast
+        assert f(np.array(eps), alpha, gamma) == fast
+        assert f(np.array([eps]), alpha, gamma)[0] == fast or (math.isnan(fast))
+
+
+@pytest.mark.parametrize("args", [(0.0, 0.2, 1.0), (-1e-300, 0.2, 1.0), (math.inf, 0.2, 1.0),
+                                  (math.nan, 0.2, 1.0), (0.1, -1e-300, 1.0), (0.1, 1.0000000001, 1.0),
+                                  (0.1, math.nan, 1.0), (0.1, 0.2, -1e-300), (0.1, 0.2, math.inf),
+                                  (0.1, 0.2, math.nan), (5e-324, 1.0, 0.0), (1e300, 0.0, 5e-324),
+                                  (1e-300, 0.5, 1e300), (0.1, 1.0, 1e-12)])
+def test_fast_path_accepts_exactly_what_the_validation_accepts(args):
+    """Boundary values: Python floats (fast path) and numpy scalars (validated path) agree on
+    acceptance and on the value."""
+    for f in (mu0, sigma_c):
+        try:
+            want = f(*(np.float64(x) for x in args))
+        except ValueError as exc:
+            with pytest.raises(ValueError, match=str(exc).split(" = ")[0]):
+                f(*args)
+        else:
+            got = f(*args)
+            assert got == want or (math.isnan(got) and math.isnan(want))
+
+
+@pytest.mark.parametrize("c", [2.0 ** -700, 2.0 ** -601, 2.0 ** -600, 2.0 ** -599, 2.0 ** 199,
+                               2.0 ** 200])
+@pytest.mark.parametrize("alpha", [0.0, 0.5])
+def test_hand_over_between_scalar_and_array_paths(c, alpha):
+    """Around the thresholds of the fast path the results stay finite and accurate."""
+    eps = 0.5
+    m = mu0(eps, alpha, 2 * eps * c)
+    assert_ulps(m, mu0_longdouble(eps, alpha, 2 * eps * c))
+    assert math.isfinite(sigma_c(eps, alpha, 2 * eps * c))
