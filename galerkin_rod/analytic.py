@@ -53,162 +53,162 @@ def _checked(eps, alpha, gamma):
     )
 
 
-#: rational fit ``s (s + KA) / (s + KAP)``, ``s = c^(1/3)``, of the alpha = 0 root (guess of
-#: :func:`_root_t`)
-_KA, _KAP = 1.78030269, 2.33189008
-#: from here on ``gamma / (2 eps)`` takes the asymptote (its powers would overflow)
-_C_ASYM = 2.0 ** 200
-#: below this ``c`` the scalar path hands over to the array path (underflow: Python floats
-#: would raise where numpy gives inf or nan)
-_C_TINY = 2.0 ** -600
-#: array elements per chunk of the array path (the temporaries stay in cache)
-_CHUNK = 8192
-_INF = math.inf
-#: ``omega^2 / 72`` at omega = 2 pi (sigma_c)
-_K_2PI = _TWO_PI ** 2 / 72.0
+def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
+                   _k32=tuple(np.float32(x) for x in (1, 3, 4, 24, 1 / 3, 1.78030269, 2.33189008))):
+    """Positive root of g, eq. (mu0), to about one ulp; scalars or broadcast arrays.
 
+    With ``b = 3 alpha / 2`` (in [0, 3/2]), ``c = gamma / (2 eps)`` and
+    ``t = mu0 - 1``, eq. (mu0) reads ``h(t) = t (2 + t) (t^2 + b t + b) - c (1 + t)
+    = t^4 + (b + 2) t^3 + 3 b t^2 + (2 b - c) t - c = 0``.  Every term of
+    ``t (2 + t) (t^2 + b t + b)`` is positive, so the root ``t >= 0`` is well
+    conditioned in ``t`` for all (b, c) -- in ``mu`` it is not: for
+    ``alpha = 0`` and small ``c`` the quartic has a near triple root at 1.
 
-def _horner(t, q3, q2, q1, c):
-    """``(h, h', h''/2)`` of ``h(t) = (((t + q3) t + q2) t + q1) t - c`` by Horner."""
-    P = t + q3; D = t + P; P *= t; P += q2
-    E = D + t; D *= t; D += P; P *= t; P += q1
-    E *= t; E += D; D *= t; D += P; P *= t; P -= c
-    return P, D, E
+    Method (the same sequence of IEEE operations for scalars and arrays, so
+    both give identical bits):
 
+    1. float32 guess ``t0 = (t_lin^-2 + t_cub^-2)^(-1/2)``, a blend of the exact
+       root of the linear regime ``b t (2 + t) = c`` and a rational fit
+       ``s (s + a)/(s + a')``, ``s = c^(1/3)``, of the ``b = 0`` root; relative
+       error <= 3.9 %.
+    2. One float32 Laguerre step (n = 4) on ``h``: relative error <= 3e-6.
+    3. One float64 Halley step on ``h``: error <= 1 ulp of ``mu0``
+       (``tests/test_mu0_sigma_c.py`` checks 4 ulps against a long-double root).
 
-def _root_t(a, c, sqrt, cbrt):
-    """``t = mu0 - 1``, the positive root of eq. (mu0), for ``0 < c = gamma/(2 eps) < 2^200``.
+    Arrays are processed in chunks of 16384 with in-place ufuncs, so the
+    temporaries stay in cache.  Outside ``2^-40 <= c <= 2^50`` (float32 range
+    of step 1-2) a float64 version of the same steps plus a second Halley step
+    is used; ``c = 0`` gives ``mu0 = 1`` exactly and ``c >= 2^200`` the
+    asymptote ``mu0 = s + (2 - b)/3`` (relative error ``< s^-2``).
 
-    With ``b = 3 alpha / 2`` and ``t = mu - 1`` eq. (mu0) reads ``h(t) = t (2 + t)
-    (t^2 + b t + b) - c (1 + t) = t^4 + (b + 2) t^3 + 3 b t^2 + (2 b - c) t - c``;
-    every term of ``t (2 + t) (t^2 + b t + b)`` is positive, so the root is well
-    conditioned in ``t`` (in ``mu`` it is not: alpha = 0 and small c give a near
-    triple root at mu = 1).
-
-    1. Guess ``t0 = (t_lin^-2 + t_cub^-2)^(-1/2)``: the root of the linear regime
-       ``b t (2 + t) = c`` blended with the rational fit ``s (s + KA)/(s + KAP)``,
-       ``s = c^(1/3)``, of the ``b = 0`` root; relative error <= 3.9 %.
-    2. One Laguerre step (n = 4): relative error <= 2.5e-6.
-    3. One Halley step: error ~ 1 ulp (``tests/test_mu0_sigma_c.py``: <= 4 ulps
-       against long-double and mpmath roots).
-
-    One text for Python floats (``math.sqrt``) and numpy chunks (``np.sqrt``):
-    the same IEEE operations in the same order, so a scalar and an array
-    element give the same bits (``cbrt`` is ``np.cbrt`` in both).
+    ``_epilogue`` (internal, for :func:`_sigma_c_unchecked`) receives ``t``
+    instead of ``mu0 = 1 + t`` (t carries the digits that ``1 + t`` rounds
+    away); see there for its signature.  ``_k32`` is not an argument: it binds
+    the float32 constants once, at definition (they cost ~2 us per scalar call
+    otherwise).
     """
-    q3 = a * 1.5; q3 += 2.0
-    q2 = a * 4.5
-    q1 = a * 3.0; q1 -= c
-    beta = q2 / c; beta *= 1.0 / 3.0                               # 1. guess
-    iL = beta + 1.0; iL *= beta; iL = sqrt(iL); iL += beta
-    s = cbrt(c)
-    iK = s + _KA; iK *= s; iK = (s + _KAP) / iK
-    iK *= iK; iL *= iL; iK += iL
-    t = 1.0 / sqrt(iK)
-    P, D, E = _horner(t, q3, q2, q1, c)                            # 2. Laguerre
-    W = D * 3.0; W *= W; E *= P; E *= 24.0; W -= E; W = sqrt(W); W += D
-    P *= 4.0; P /= W; t -= P
-    P, D, E = _horner(t, q3, q2, q1, c)                            # 3. Halley
-    E *= P; W = D * D; W -= E; P *= D; P /= W; t -= P
-    return t
+    f32 = np.float32
+    ONE, THREE, FOUR, TF, THIRD, KA, KAP = _k32
+    C_LO, C_HI, C_ASYM = 2.0 ** -40, 2.0 ** 50, 2.0 ** 200
+    KA64, KAP64 = float(KA), float(KAP)
 
+    def halley(T, q3, q2, q1, c):
+        """One Halley step on h = (((T + q3) T + q2) T + q1) T - c (scalars)."""
+        P = T + q3; D = T + P; P = P * T + q2
+        E = D + T; D = D * T + P; P = P * T + q1
+        E = E * T + D; D = D * T + P; P = P * T - c
+        return T - P * D / (D * D - E * P)
 
-def _sigma_of_t(t, c, e, a, k, sqrt):
-    """sigma(omega) of eq. (sigmac) from ``t = mu0 - 1`` (``k = omega^2 / 72``; floats or arrays).
+    def slow(a, c, e, g):
+        """Float64 t where c is outside the float32 range (scalars, or arrays).
 
-    With ``m = mu0``, eq. (CC) and the root relation ``c m = t (2 + t) (t^2 + b m)``
-    give ``C11 = 2 eps (3 alpha m^3 + t^2 (6 + 8 t + 3 t^2)) / m^4`` (every term
-    positive; the printed form cancels for small gamma and alpha), and with
-    ``C33 / C13^2 = 2 eps m^2 / (3 gamma^2)``::
+        Same steps as the fast path in float64, plus a second Halley step; the
+        asymptote for c >= 2^200 and t = 0 for c = 0.  Identical IEEE
+        operations for scalars and arrays (np.cbrt for both).
+        """
+        arr = isinstance(c, np.ndarray)
+        if not arr and c == 0.0:
+            return 0.0
+        s = np.cbrt(0.5 * g) / np.cbrt(e)
+        t_asym = s - (1.0 + a * 1.5) / 3.0
+        if not arr and c >= C_ASYM:
+            return float(t_asym)
+        sqrt = np.sqrt if arr else math.sqrt
+        q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
+        beta = q2 / c * (1.0 / 3.0)
+        iL = sqrt((beta + 1.0) * beta) + beta
+        s = np.cbrt(c) if arr else float(np.cbrt(c))
+        iK = (s + KAP64) / ((s + KA64) * s)
+        t = 1.0 / sqrt(iK * iK + iL * iL)
+        P = t + q3; D = t + P; P = P * t + q2
+        E = D + t; D = D * t + P; P = P * t + q1
+        E = E * t + D; D = D * t + P; P = P * t - c
+        W = D * 3.0
+        t = t - P * 4.0 / (sqrt(W * W - E * P * 24.0) + D)
+        t = halley(halley(t, q3, q2, q1, c), q3, q2, q1, c)
+        if arr:
+            return np.where(c == 0.0, 0.0, np.where(c >= C_ASYM, t_asym, t))
+        return t
 
-        sigma = sqrt(N) / (c m),
-        N = alpha m^3 + t^2 (2 + 8 t/3 + t^2) + (omega eps)^2/72 (alpha + 6 c m) m^4.
-    """
-    m = t + 1.0; cm = c * m
-    y = cm * 6.0; y += a; y *= e; y *= e; y *= k; y *= m; y += a; y *= m; y *= m; y *= m
-    z = t + 8.0 / 3.0; z *= t; z += 2.0; z *= t; z *= t; y += z
-    y = sqrt(y); y /= cm
-    return y
-
-
-def _cbrt(x):
-    return float(np.cbrt(x))
-
-
-def _t_asym(a, e, g):
-    """``t`` for ``c >= 2^200``: ``mu0 = s + (2 - b)/3``, ``s = c^(1/3)`` (relative error < s^-2)."""
-    return np.cbrt(0.5 * g) / np.cbrt(e) - (1.0 + a * 1.5) / 3.0
-
-
-def _sigma_asym(t, a, e, g, k):
-    """sigma for ``c >= 2^200``: ``N / (c m)^2`` rescaled by ``s = c^(1/3)`` (c may overflow)."""
-    s = np.cbrt(0.5 * g) / np.cbrt(e)
-    m = t + 1.0
-    i_s = 1.0 / s
-    i_s2 = i_s * i_s
-    r = m * i_s
-    u = t * i_s2 * i_s * (t / m)
-    y = (a * r * (i_s2 * i_s2) + u * u * ((8.0 / 3.0) / t + 2.0 / (t * t) + 1.0)
-         + e * e * k * (a * (r * i_s2) * (r * i_s2) + 6.0 * r * r * r))
-    return np.sqrt(y)
-
-
-def _closed_form(eps, alpha, gamma, k=None):
-    """mu0 (``k is None``) or sigma(omega) with ``k = omega^2/72``, for validated inputs.
-
-    Scalars with ``2^-600 <= c < 2^200`` run :func:`_root_t` and
-    :func:`_sigma_of_t` on Python floats; everything else runs the same
-    functions on numpy arrays, chunk by chunk (``c = 0``: ``mu0 = 1``,
-    ``sigma = inf``; ``c >= 2^200``: the asymptote).
-    """
-    if np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0 and np.ndim(k) == 0:
+    if (type(eps) is float and type(alpha) is float and type(gamma) is float) or (
+            np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0):
         e, a, g = float(eps), float(alpha), float(gamma)
         c = g / (e * 2.0)
-        if _C_TINY <= c < _C_ASYM:
-            t = _root_t(a, c, math.sqrt, _cbrt)
-            return np.float64(t + 1.0 if k is None else _sigma_of_t(t, c, e, a, float(k),
-                                                                    math.sqrt))
-        return _closed_form(np.array([e]), a, g, k)[0]
-    arrays = [np.asarray(x, float) for x in (eps, alpha, gamma, 0.0 if k is None else k)]
-    shape = np.broadcast_shapes(*(x.shape for x in arrays))
-    e, a, g, kk = (np.broadcast_to(x, shape).ravel() for x in arrays)
-    out = np.empty(e.size)
-    with np.errstate(all="ignore"):              # c = 0 and c >= 2^200 are replaced below
-        for i in range(0, e.size, _CHUNK):
-            j = min(i + _CHUNK, e.size)
+        c32 = f32(c) if c < 2.0 ** 51 else f32(math.inf)     # no overflow warning
+        if C_LO <= c32 <= C_HI:
+            q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
+            p3, p2, p1 = f32(q3), f32(q2), f32(q1)
+            beta = p2 / c32 * THIRD                                  # step 1
+            iL = np.sqrt((beta + ONE) * beta) + beta
+            s = np.cbrt(c32)
+            iK = (s + KAP) / ((s + KA) * s)
+            t = ONE / np.sqrt(iK * iK + iL * iL)
+            P = t + p3; D = t + P; P = P * t + p2                    # step 2
+            E = D + t; D = D * t + P; P = P * t + p1
+            E = E * t + D; D = D * t + P; P = P * t - c32
+            W = D * THREE
+            t = t - P * FOUR / (np.sqrt(W * W - E * P * TF) + D)
+            t = halley(float(t), q3, q2, q1, c)                      # step 3
+        else:
+            t = slow(a, c, e, g)
+        if _epilogue is not None:
+            return _epilogue(t, c, e, a, g, None, None, None, 0, 1)
+        return np.float64(t + 1.0)
+
+    e, a, g = (x.ravel() for x in np.broadcast_arrays(
+        np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float)))
+    shape = np.broadcast_shapes(np.shape(eps), np.shape(alpha), np.shape(gamma))
+    n = e.size
+    out = np.empty(n)
+    chunk = min(16384, n)
+    R = [np.empty(chunk, f32) for _ in range(9)]
+    Q = [np.empty(chunk) for _ in range(9)]
+    k = [np.array(x, f32) for x in _k32]
+    ONE, THREE, FOUR, TF, THIRD, KA, KAP = k
+    D2, D15, D45, D3 = (np.array(x) for x in (2.0, 1.5, 4.5, 3.0))
+    add, sub, mul, div, sqrt, cast = np.add, np.subtract, np.multiply, np.divide, np.sqrt, np.copyto
+    minimum, maximum = np.minimum.reduce, np.maximum.reduce
+    with np.errstate(all="ignore"):
+        for i in range(0, n, chunk):
+            j = min(i + chunk, n)
+            if j - i < chunk:
+                R = [x[:j - i] for x in R]
+                Q = [x[:j - i] for x in Q]
+            c32, t, p3, p2, p1, R1, R2, R3, R4 = R
+            c, T, q3, q2, q1, P, D, E, W = Q
             e_, a_, g_ = e[i:j], a[i:j], g[i:j]
-            c = e_ * 2.0; c = g_ / c
-            t = _root_t(a_, c, np.sqrt, np.cbrt)
-            if k is None:
-                t += 1.0
-                out[i:j] = t
+            mul(e_, D2, c); div(g_, c, c)
+            mul(a_, D15, q3); add(q3, D2, q3); mul(a_, D45, q2); mul(a_, D3, q1); sub(q1, c, q1)
+            cast(c32, c, casting="unsafe"); cast(p3, q3, casting="unsafe")
+            cast(p2, q2, casting="unsafe"); cast(p1, q1, casting="unsafe")
+            fast = minimum(c32) >= C_LO and maximum(c32) <= C_HI
+            div(p2, c32, R1); mul(R1, THIRD, R1)                     # step 1
+            add(R1, ONE, R2); mul(R2, R1, R2); sqrt(R2, R2); add(R2, R1, R2)
+            np.cbrt(c32, R3); add(R3, KA, R4); mul(R4, R3, R4)
+            add(R3, KAP, R3); div(R3, R4, R3)
+            mul(R3, R3, R3); mul(R2, R2, R2); add(R3, R2, R3); sqrt(R3, R3)
+            div(ONE, R3, t)
+            add(t, p3, R1); add(t, R1, R2); mul(R1, t, R1); add(R1, p2, R1)   # step 2
+            add(R2, t, R3); mul(R2, t, R2); add(R2, R1, R2); mul(R1, t, R1); add(R1, p1, R1)
+            mul(R3, t, R3); add(R3, R2, R3); mul(R2, t, R2); add(R2, R1, R2)
+            mul(R1, t, R1); sub(R1, c32, R1)
+            mul(R2, THREE, R4); mul(R4, R4, R4); mul(R3, R1, R3); mul(R3, TF, R3)
+            sub(R4, R3, R4); sqrt(R4, R4); add(R4, R2, R4)
+            mul(R1, FOUR, R1); div(R1, R4, R1); sub(t, R1, t)
+            cast(T, t)                                                # step 3
+            add(T, q3, P); add(T, P, D); mul(P, T, P); add(P, q2, P)
+            add(D, T, E); mul(D, T, D); add(D, P, D); mul(P, T, P); add(P, q1, P)
+            mul(E, T, E); add(E, D, E); mul(D, T, D); add(D, P, D); mul(P, T, P); sub(P, c, P)
+            mul(E, P, E); mul(D, D, W); sub(W, E, W); mul(P, D, P); div(P, W, P); sub(T, P, T)
+            bad = None
+            if not fast:
+                bad = np.flatnonzero((c32 < C_LO) | (c32 > C_HI))
+                T[bad] = slow(a_[bad], c[bad], e_[bad], g_[bad])
+            if _epilogue is None:
+                add(T, 1.0, out[i:j])
             else:
-                out[i:j] = _sigma_of_t(t, c, e_, a_, kk[i:j], np.sqrt)
-        c = g / (e * 2.0)
-        big = np.flatnonzero(c >= _C_ASYM)
-        if big.size:
-            t = _t_asym(a[big], e[big], g[big])
-            out[big] = t + 1.0 if k is None else _sigma_asym(t, a[big], e[big], g[big], kk[big])
-        out[c == 0.0] = 1.0 if k is None else _INF
-        tiny = np.flatnonzero(~np.isfinite(out) & (c > 0.0) & (c < _C_TINY))
-        if tiny.size:       # alpha ~ 0, c < 2^-600: h'(t)^2 underflows; t^3 = c/2 to O(t)
-            t = np.cbrt(0.5 * c[tiny])
-            out[tiny] = t + 1.0 if k is None else _sigma_of_t(t, c[tiny], e[tiny], a[tiny],
-                                                             kk[tiny], np.sqrt)
+                _epilogue(T, c, e_, a_, g_, out[i:j], (q3, q2, q1, P, D), bad, i, j)
     return out.reshape(shape)
-
-
-def _mu0_unchecked(eps, alpha, gamma):
-    """Positive root of eq. (mu0) for validated inputs (:func:`_closed_form`)."""
-    return _closed_form(eps, alpha, gamma)
-
-
-def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
-    """sigma(omega) of eq. (sigmac) for validated inputs; ``gamma = 0`` gives ``inf``."""
-    if np.ndim(omega) == 0:
-        return _closed_form(eps, alpha, gamma, float(omega) ** 2 / 72.0)
-    omega = np.asarray(omega, float)
-    return _closed_form(eps, alpha, gamma, omega * omega / 72.0)
 
 
 def mu0(eps, alpha, gamma):
@@ -236,11 +236,6 @@ def mu0(eps, alpha, gamma):
     >>> round(float(mu0(0.1, 0.2, 5.0)), 6)
     3.560308
     """
-    if (type(eps) is float and type(alpha) is float and type(gamma) is float  # fast path
-            and 0.0 < eps < _INF and 0.0 <= alpha <= 1.0 and 0.0 <= gamma < _INF):
-        c = gamma / (eps * 2.0)
-        if _C_TINY <= c < _C_ASYM:
-            return np.float64(_root_t(alpha, c, math.sqrt, _cbrt) + 1.0)
     return _mu0_unchecked(*_checked(eps, alpha, gamma))
 
 
@@ -282,6 +277,77 @@ def stiffnesses(eps, alpha, gamma):
     return _stiffnesses_unchecked(eps, alpha, gamma, _mu0_unchecked(eps, alpha, gamma))
 
 
+def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
+    """sigma(omega) = sqrt((omega^2 C22 + C11) C33) / C13 at the root of eq. (mu0).
+
+    With ``t = mu0 - 1``, ``m = mu0``, ``c = gamma / (2 eps)``, eq. (CC) and the
+    root relation ``c m = t (2 + t) (t^2 + b m)`` give ``C11 = 2 eps
+    (3 alpha m^3 + t^2 (6 + 8 t + 3 t^2)) / m^4`` (every term positive; the
+    printed form cancels for small ``gamma`` and ``alpha``), and with
+    ``C33 / C13^2 = 2 eps m^2 / (3 gamma^2)``::
+
+        sigma = sqrt(N) / (c m),
+        N = alpha m^3 + t^2 (2 + 8 t/3 + t^2) + (omega eps)^2/72 (alpha + 6 c m) m^4.
+
+    ``t`` comes from :func:`_mu0_unchecked` (its chunks, so everything stays
+    in cache), the formula is evaluated in the same order for scalars and
+    arrays; ``gamma = 0`` gives ``inf``; for ``c >= 2^200`` a rescaled form of
+    ``N / (c m)^2`` avoids overflow.  ``omega`` broadcasts with the parameters.
+    """
+    C_ASYM = 2.0 ** 200
+
+    def asym(t, a, e, g, k):
+        """sigma for c >= 2^200: N / (c m)^2 rescaled by s = c^(1/3) (c may overflow)."""
+        s = np.cbrt(0.5 * g) / np.cbrt(e)
+        m = t + 1.0
+        i_s = 1.0 / s
+        i_s2 = i_s * i_s
+        r = m * i_s
+        u = t * i_s2 * i_s * (t / m)
+        y = (a * r * (i_s2 * i_s2) + u * u * ((8.0 / 3.0) / t + 2.0 / (t * t) + 1.0)
+             + e * e * k * (a * (r * i_s2) * (r * i_s2) + 6.0 * r * r * r))
+        return np.sqrt(y)
+
+    def epilogue(t, c, e, a, g, out, work, bad, i, j):
+        k = e72 if type(e72) is float else e72[i:j]
+        if out is None:                                        # scalar (same order)
+            if c == 0.0:
+                return np.float64(math.inf)
+            if c >= C_ASYM:
+                return np.float64(asym(t, a, e, g, k))
+            m = t + 1.0
+            cm = c * m
+            y = ((((cm * 6.0 + a) * e) * e * k) * m + a) * m * m * m \
+                + (((t + 8.0 / 3.0) * t + 2.0) * t) * t
+            return np.float64(math.sqrt(y) / cm)
+        M, CM, Y, S = work[:4]
+        np.add(t, 1.0, M); np.multiply(c, M, CM)
+        np.multiply(CM, 6.0, Y); np.add(Y, a, Y)
+        np.multiply(Y, e, Y); np.multiply(Y, e, Y); np.multiply(Y, k, Y)
+        np.multiply(Y, M, Y); np.add(Y, a, Y); np.multiply(Y, M, Y)
+        np.multiply(Y, M, Y); np.multiply(Y, M, Y)
+        np.add(t, 8.0 / 3.0, S); np.multiply(S, t, S); np.add(S, 2.0, S)
+        np.multiply(S, t, S); np.multiply(S, t, S); np.add(Y, S, Y)
+        np.sqrt(Y, Y); np.divide(Y, CM, out)
+        if bad is not None:
+            cb = c[bad]
+            big = bad[cb >= C_ASYM]
+            if big.size:
+                out[big] = asym(t[big], a[big], e[big], g[big],
+                                k if type(k) is float else k[big])
+            out[bad[cb == 0.0]] = math.inf
+
+    if type(omega) is float or np.ndim(omega) == 0:
+        w = float(omega)
+        e72 = w * w / 72.0
+        return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
+    eps, alpha, gamma, omega = np.broadcast_arrays(
+        np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float),
+        np.asarray(omega, float))
+    e72 = (omega * omega / 72.0).ravel()
+    return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
+
+
 def sigma_c(eps, alpha, gamma):
     """Critical apico-basal imbalance, eq. (sigmac) with omega = 2 pi.
 
@@ -308,12 +374,6 @@ def sigma_c(eps, alpha, gamma):
     >>> round(float(sigma_c(0.1, 0.2, 5.0)), 4)   # Table 1
     0.2707
     """
-    if (type(eps) is float and type(alpha) is float and type(gamma) is float  # fast path
-            and 0.0 < eps < _INF and 0.0 <= alpha <= 1.0 and 0.0 <= gamma < _INF):
-        c = gamma / (eps * 2.0)
-        if _C_TINY <= c < _C_ASYM:
-            return np.float64(_sigma_of_t(_root_t(alpha, c, math.sqrt, _cbrt), c, eps, alpha,
-                                          _K_2PI, math.sqrt))
     return _sigma_c_unchecked(*_checked(eps, alpha, gamma))
 
 
@@ -422,8 +482,6 @@ def _secsol_root(r, k):
     """k-th positive root z of tan z = z r / (4 z^2 + r), z in (k pi, k pi + pi/2)."""
     # multiply through by cos z (> 0 on the bracket) to avoid the poles of tan
     h = lambda z: math.sin(z) * (4.0 * z * z + r) - z * r * math.cos(z)
-    from scipy.optimize import brentq       # only here: import galerkin_rod stays light
-
     from scipy.optimize import brentq       # only here: import galerkin_rod stays light
 
     lo, hi = k * math.pi, k * math.pi + 0.5 * math.pi
