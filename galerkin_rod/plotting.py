@@ -36,9 +36,8 @@ EVENT_MARKERS = {"bifurcation": "o", "fold": "s", "stability": "^", "stop": "x",
 #: discretization, not of the continuum problem: the ``ellipticity`` event
 #: converges only algebraically in ``n_modes`` and lies beyond the continuum
 #: end of the branch (``docs/branch.md``, section 2).  They are drawn open
-#: and labelled "discrete, N = ...".  An event may say so itself with a
-#: boolean attribute ``discrete``, which takes precedence (hook for the
-#: discretizations; read with ``getattr(event, "discrete", None)``).
+#: and labelled "discrete, N = ..."; an event with ``discrete=False`` (the continuum
+#: end located by :func:`galerkin_rod.continuum.end_at_continuum`) is drawn filled.
 DISCRETE_EVENT_KINDS = frozenset({"ellipticity"})
 #: The note on the panels of shapes past the crease.
 PAST_CREASE_NOTE = "past crease: faces overlap"
@@ -332,9 +331,15 @@ def _stability_pieces(branch):
 
 
 def _is_discrete(event):
-    """Whether an event's location belongs to the discretization (see DISCRETE_EVENT_KINDS)."""
-    flag = getattr(event, "discrete", None)
-    return event.kind in DISCRETE_EVENT_KINDS if flag is None else bool(flag)
+    """Whether an event's location belongs to the discretization (see DISCRETE_EVENT_KINDS).
+
+    ``Event.discrete`` is False for an event of the continuum problem (the
+    continuum end of the branch, :func:`galerkin_rod.continuum.end_at_continuum`);
+    among the events located on the N-mode problem, only the kinds of
+    :data:`DISCRETE_EVENT_KINDS` are the discretization's own (the others
+    converge spectrally to their continuum location).
+    """
+    return event.kind in DISCRETE_EVENT_KINDS and getattr(event, "discrete", True)
 
 
 def _resolution(branch):

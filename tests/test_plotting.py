@@ -86,8 +86,10 @@ def test_branch_legend_explains_styles_resolution_and_discrete_events(branch):
     assert entries["unstable"].get_linestyle() == "--"       # the canonical branch: all unstable
     assert "stable" not in entries                           # no style shown that is not drawn
     assert {"bifurcation", "crease"} <= set(entries)
-    ell = "ellipticity (discrete, N = 8), end of trace"
+    ell = "ellipticity (discrete, N = 8)"             # the 8-mode problem's own event
     assert ell in entries and entries[ell].get_markerfacecolor() == "white"   # open marker
+    end = "ellipticity, end of trace"                   # the continuum end of the branch
+    assert end in entries and entries[end].get_markerfacecolor() == "k"
     assert entries["crease"].get_markerfacecolor() == "k"
     title = ax.get_title(loc="left")
     assert "N = 8 modes" in title and "Newton tol 1e-10" in title and "events to 1e-10" in title
@@ -96,17 +98,16 @@ def test_branch_legend_explains_styles_resolution_and_discrete_events(branch):
     assert leg.x0 >= frame.x1                                 # outside the axes
 
 
-def test_branch_continuum_events_and_the_discrete_hook(branch):
+def test_branch_continuum_events_and_the_discrete_flag(branch):
+    """Event.discrete decides: the continuum end is drawn filled, the N-mode event open;
+    first-integral events passed as ``continuum=`` are drawn in red."""
     cont = [ContinuumEvent("ellipticity", 0.1165927, 0.2454481, 5e-7, "docs/branch.md")]
-    ell = branch.events_of("ellipticity")[0]
-    crease = branch.events_of("crease")[0]
-    try:
-        ell.discrete, crease.discrete = False, True           # the hook an Event may carry
-        fig, ax = plot_branch(branch, continuum=cont)
-    finally:
-        del ell.discrete, crease.discrete
+    kinds = {e.discrete for e in branch.events_of("ellipticity")}
+    assert kinds == {True, False}
+    fig, ax = plot_branch(branch, continuum=cont)
     entries = _legend_entries(ax)
-    assert "ellipticity, end of trace" in entries and "crease (discrete, N = 8)" in entries
+    assert "ellipticity, end of trace" in entries and "ellipticity (discrete, N = 8)" in entries
+    assert "crease (discrete, N = 8)" not in entries     # the crease converges spectrally
     assert entries["ellipticity (continuum)"].get_markeredgecolor() == "red"
     (line,) = [ln for ln in ax.get_lines() if ln.get_gid() == "continuum:ellipticity"]
     assert line.get_xdata()[0] == 0.2454481 and line.get_ydata()[0] == 0.1165927
