@@ -20,8 +20,8 @@ Tools
                     UZSTOP at the last; constants NTST = 50, NCOL = 4,
                     EPSL = EPSU = 1e-7, EPSS = 1e-5 (``baseline``);
     ``auto_tight``  the same with EPSS = 1e-7 (user points located to 1e-12;
-                    tightening NTST or EPSL/EPSU further loses the branch
-                    point, see ``auto_settings_scan`` in the JSON);
+                    a finer NTST or tighter EPSL/EPSU loses or misplaces the
+                    branch point, see ``auto_settings_scan`` in the JSON);
     ``auto_exe``    the baseline constants, ``rod.exe`` run by subprocess
                     (the Fortran alone plus process start), warm only;
     ``pacopy``      pacopy 0.1.2 Euler-Newton on ``GalerkinRod.gradient``,
@@ -30,8 +30,8 @@ Tools
                     step <= 0.02; ``pacopy_fine`` step <= 0.005 (warm only).
 
 Timing: ``--rounds`` interleaved rounds (the order of the tools rotates
-every round).  ``warm``: in this process after a warm-up call, the median of
-3 calls per round; ``fresh``: one new Python process per round (interpreter
+every round).  ``warm``: in a long-lived session process of that tool alone
+(``--serve``), after a warm-up call, the median of 3 calls per round; ``fresh``: one new Python process per round (interpreter
 start, imports and the first call: what a one-off script pays).  Reported:
 the median over rounds and the min-max spread; ratios are per round (the
 peer and ours measured back to back) and then the median and spread of
@@ -153,6 +153,41 @@ def _ours_branch(b):
     pt = lambda e: None if e is None else dict(type=e.kind, eta=float(e.eta), sigma=float(e.sigma))
     return dict(end=pt(end), branch_point=pt(bif[0] if bif else None), status=b.status,
                 stop_reason=b.stop_reason, steps=len(b))
+
+
+def _serve(tool, run_dir):
+    """``--serve``: a warm session of one tool; one job name per stdin line, one reply each."""
+    for line in sys.stdin:
+        job = line.strip()
+        if not job:
+            break
+        dt, out = _warm(tool, job, run_dir)
+        sys.stdout.write("\nPEERS_RESULT " + json.dumps(dict(seconds=dt, out=out)) + "\n")
+        sys.stdout.flush()
+
+
+class _Session:
+    """A long-lived process of one tool (its warm session), so that no tool is timed inside a
+    process that another tool has filled (numba, BLAS threads, a large heap for the GC)."""
+
+    def __init__(self, tool, run_dir, env):
+        self.tool = tool
+        self.p = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--serve", tool,
+                                   "--run-dir", run_dir or ""], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+
+    def call(self, job):
+        self.p.stdin.write(job + "\n")
+        self.p.stdin.flush()
+        for line in self.p.stdout:
+            if line.startswith("PEERS_RESULT "):
+                d = json.loads(line[len("PEERS_RESULT "):])
+                return d["seconds"], d["out"]
+        raise RuntimeError(f"the warm session of {self.tool} ended (exit {self.p.wait()})")
+
+    def close(self):
+        self.p.stdin.close()
+        self.p.wait()
 
 
 def _worker(tool, job, run_dir):
@@ -311,10 +346,11 @@ def measure(rounds, quick, recompute_reference, old):
     sigma_c = float(gr.critical_mode(_params()).sigma_c)
 
     print("warm-up ...", flush=True)
-    results = {}
+    results, sessions = {}, {}
     for tool in warm_tools:
+        sessions[tool] = _Session(tool, run_dir, env_for[tool])
         for job in JOBS:
-            results[(tool, job)] = run_job(tool, job, run_dir)
+            results[(tool, job)] = sessions[tool].call(job)[1]
     times = {(m, t, j): [] for m, tools in (("warm", warm_tools), ("fresh", fresh_tools))
              for t in tools for j in JOBS}
     inner = {(t, j): [] for t in fresh_tools for j in JOBS}
@@ -322,7 +358,7 @@ def measure(rounds, quick, recompute_reference, old):
         for job in JOBS:
             order = warm_tools[r % len(warm_tools):] + warm_tools[:r % len(warm_tools)]
             for tool in order:
-                dt, _ = _warm(tool, job, run_dir)
+                dt, _ = sessions[tool].call(job)
                 times[("warm", tool, job)].append(dt)
                 if tool in fresh_tools:
                     dt, out = _fresh(tool, job, run_dir, env_for[tool])
@@ -333,6 +369,8 @@ def measure(rounds, quick, recompute_reference, old):
             + (f"|{times[('fresh', t, j)][-1] * 1e3:.0f}" if t in fresh_tools else "")
             for j in JOBS for t in warm_tools) + " ms (warm|fresh)", flush=True)
 
+    for s in sessions.values():
+        s.close()
     ref_cache = {}
 
     def ref_at(etas):
@@ -370,7 +408,8 @@ def measure(rounds, quick, recompute_reference, old):
                                                     "folded half-branch to its end",
                                                     "4": ETAS["4"], "40": ETAS["40"]},
         rounds=rounds, quick=quick, warm_calls_per_round=WARM_CALLS,
-        timing=("interleaved rounds; warm = median of %d calls in one process after a warm-up, "
+        timing=("interleaved rounds; warm = median of %d calls in a long-lived session process "
+                "of that tool alone, after a warm-up, "
                 "fresh = one new Python process per round (interpreter start + imports + first "
                 "call); median and min-max over rounds; ratios per round, then median and "
                 "min-max" % WARM_CALLS),
@@ -455,7 +494,8 @@ def readme_section(res):
           f"{m['cpus']} shared cores, Python {m['python']}, numpy {m['numpy']}, "
           f"numba {res['ours'].get('numba')}. Canonical case (0.1, 0.2, 5), truncated surface. "
           "Times in ms: median over rounds (min-max); warm = median of "
-          f"{res['warm_calls_per_round']} calls in one process after a warm-up; fresh = a new "
+          f"{res['warm_calls_per_round']} calls in a long-lived session process of that tool "
+          "alone, after a warm-up; fresh = a new "
           "Python process (start, imports, first call). Ratios are peer / ours per round, "
           "then median (min-max): > 1 means galerkin_rod is faster.", ""]
     if res.get("skipped"):
@@ -574,10 +614,14 @@ def main(argv=None):
     ap.add_argument("--recompute-reference", action="store_true")
     ap.add_argument("--out", default=None, help="JSON path (default results/peers.json)")
     ap.add_argument("--worker", nargs=2, metavar=("TOOL", "JOB"), help=argparse.SUPPRESS)
+    ap.add_argument("--serve", metavar="TOOL", help=argparse.SUPPRESS)
     ap.add_argument("--run-dir", default="", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker:
         _worker(*a.worker, a.run_dir or None)
+        return 0
+    if a.serve:
+        _serve(a.serve, a.run_dir or None)
         return 0
     path = a.out or os.path.join(OUT, "peers.json")
     if a.readme:

@@ -44,7 +44,7 @@ AUTO_DIR = os.environ.get("GALERKIN_ROD_AUTO_DIR", "/work/scratch/auto")
 #: constants that differ between the runs of the benchmark (on top of c.rod.1 / c.rod.2)
 SETTINGS = {
     "baseline": dict(NTST=50, NCOL=4, EPSL=1e-7, EPSU=1e-7, EPSS=1e-5),
-    "tight": dict(NTST=200, NCOL=4, EPSL=1e-10, EPSU=1e-10, EPSS=1e-5),
+    "tight": dict(NTST=50, NCOL=4, EPSL=1e-7, EPSU=1e-7, EPSS=1e-7),
 }
 #: AUTO's integer codes of special points in fort.7 (TY column)
 TYPES = {1: "BP", 2: "LP", 3: "HB", 4: "RG", -4: "UZ", 5: "LP", 6: "BP", 7: "PD", 8: "TR",
