@@ -5,6 +5,8 @@ Layers (data flows one way)::
     params -> energy -> analytic, pitchfork (closed forms)
                      -> basis, galerkin, first_integrals (discretizations / routes)
                      -> reduction (Lyapunov-Schmidt), continuation, equilibrium, branch
+                     -> continuum (the end of the branch), resolution (tolerance -> basis)
+                     -> api (gr.equilibria, gr.branch: continuum answers for a tol)
                      -> shapes, plotting, cli
 
 Equation labels in docstrings refer to the paper (``shared/paper.tex``).
@@ -42,12 +44,13 @@ _LAZY = {
     "FirstIntegralRod": "first_integrals",
     **dict.fromkeys(("Shape", "deformed_shape"), "shapes"),
     **dict.fromkeys(("SweepResult", "sweep"), "sweep"),
+    **dict.fromkeys(("equilibria", "equilibrium", "branch"), "api"),
 }
 
 __all__ = ["CANONICAL", "EPS_MAX", "Params", "sigma_const_eq", *_LAZY]
 
 #: the submodules, reachable as attributes (``gr.series``) as after an eager import
-_SUBMODULES = ("analytic", "basis", "branch", "cli", "continuation", "continuum", "energy",
+_SUBMODULES = ("analytic", "api", "basis", "cli", "continuation", "continuum", "energy",
                "equilibrium", "finite_differences", "first_integrals", "galerkin", "params",
                "pitchfork", "plotting", "reduction", "resolution", "series", "shapes", "sweep")
 
@@ -73,8 +76,9 @@ class _Package(types.ModuleType):
     import system binds as package attributes) must not hide the functions of those names."""
 
     def __setattr__(self, name, value):
-        if isinstance(value, types.ModuleType) and _LAZY.get(name) == name:
-            value = getattr(value, name)
+        if isinstance(value, types.ModuleType) and name in _LAZY:
+            # a submodule named like a public function (pitchfork, sweep, branch): keep the function
+            value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
         super().__setattr__(name, value)
 
 
@@ -95,3 +99,4 @@ if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
     from .reduction import modal_pitchfork
     from .shapes import Shape, deformed_shape
     from .sweep import SweepResult, sweep
+    from .api import branch, equilibria, equilibrium

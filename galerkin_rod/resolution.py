@@ -240,3 +240,98 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
             f"sigma at eta = {etas[i]:.10g} is not resolved to tol = {tol:.3g} by {levels[-1]} "
             f"modes: {why}", "unresolved", why, float(etas[i]))
     return out
+
+
+#: Branch points with a Legendre margin below this are the last stretch before the singular
+#: end, where the modal series converges only algebraically: their bounds are reported but do
+#: not decide the basis of :func:`branch_errors` with a tolerance.
+SINGULAR_END_MARGIN = 0.5
+#: Bases :func:`branch_errors` may trace a branch on when it chooses one for a tolerance.
+BRANCH_LEVELS = (24, 32, 48, 64)
+
+
+def _point_errors(rod, br):
+    """Bounds of ``|sigma - sigma_continuum|`` of the branch points (2N check, one batch)."""
+    errs = np.full(len(br), math.nan)
+    idx = [i for i in range(len(br)) if br.eta[i] != 0.0]
+    if not idx:
+        return errs
+    sign = 1.0 if br.eta[idx[-1]] > 0 else -1.0
+    order = sorted(idx, key=lambda i: abs(br.eta[i]))
+    etas = np.array([br.eta[i] for i in order])
+    keep = np.concatenate([[True], np.abs(np.diff(np.abs(etas))) > 0])   # strictly increasing
+    order, etas = [i for i, k in zip(order, keep) if k], etas[keep]
+    errs[order] = fixed_n_error(rod, sign * np.abs(etas), br.sigma[order])
+    errs[[i for i in range(len(br)) if br.eta[i] == 0.0]] = 0.0     # the pitchfork: exact
+    return errs
+
+
+def _crease_error(rod, br, fine):
+    """Distance of the crease event from the continuum's: the crease located again on ``fine``."""
+    from scipy.optimize import brentq
+    ev = [e for e in br.events if e.kind == "crease"]
+    if not ev:
+        return None
+    ev = ev[0]
+
+    def margin(eta):
+        q = fine.equilibrium(eta, check=True)
+        return fine.crease_margin(q.a)
+
+    h = 1e-3 * abs(ev.eta)
+    try:
+        lo, hi = ev.eta - h, ev.eta + h
+        while margin(lo) * margin(hi) > 0 and h < 0.1 * abs(ev.eta):
+            h *= 4.0
+            lo, hi = ev.eta - h, ev.eta + h
+        eta2 = brentq(margin, lo, hi, xtol=1e-13, rtol=1e-14)
+        sig2 = fine.equilibrium(eta2, check=True).sigma
+    except (EquilibriumError, ValueError):
+        return ev, math.inf, math.inf
+    return (ev, estimate_error((rod.n_modes, fine.n_modes), (ev.eta, eta2)),
+            estimate_error((rod.n_modes, fine.n_modes), (ev.sigma, sig2)))
+
+
+def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwargs=None):
+    """A branch with the continuum error of every point and of the crease event.
+
+    With ``tol is None``: ``br`` traced on ``rod`` gets
+    ``metadata["sigma_error"]`` (one bound per point, :func:`fixed_n_error`)
+    and the crease event its ``eta_error``/``sigma_error`` (located again on
+    the basis twice as large).  With a ``tol``: the branch of ``params`` is
+    traced on the bases :data:`BRANCH_LEVELS` in turn until every point with a
+    Legendre margin above :data:`SINGULAR_END_MARGIN` is resolved to ``tol``;
+    ``metadata["tol"]`` records it and ``metadata["unresolved_points"]`` the
+    points (near the singular end) whose bound exceeds it.
+    """
+    from .galerkin import GalerkinRod
+    if tol is None:
+        return _with_errors(rod, br, None)
+    tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
+    for n in BRANCH_LEVELS:
+        rod = GalerkinRod(params, n, surface=surface)
+        br = rod.branch(**(branch_kwargs or {}))
+        out = _with_errors(rod, br, tol)
+        margin = out.event_values.get("ellipticity", np.ones(len(out)))
+        errs = np.asarray(out.metadata["sigma_error"], dtype=float)
+        deciding = (margin > SINGULAR_END_MARGIN) & np.isfinite(margin)
+        if np.all(errs[deciding] <= tol):
+            return out
+    return out
+
+
+def _with_errors(rod, br, tol):
+    import dataclasses
+    from .galerkin import GalerkinRod
+    errs = _point_errors(rod, br)
+    meta = dict(br.metadata, sigma_error=[float(e) for e in errs])
+    events = list(br.events)
+    fine = GalerkinRod(rod.params, 2 * rod.n_modes, surface=rod.surface)
+    got = _crease_error(rod, br, fine)
+    if got is not None:
+        ev, ee, se = got
+        events[events.index(ev)] = dataclasses.replace(ev, eta_error=ee, sigma_error=se)
+    if tol is not None:
+        meta["tol"] = tol
+        meta["unresolved_points"] = [i for i, e in enumerate(errs) if not e <= tol]
+    return dataclasses.replace(br, events=events, metadata=meta)

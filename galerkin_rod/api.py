@@ -1,0 +1,99 @@
+"""The front door: continuum answers for a tolerance, the library choosing the resolution.
+
+Each function takes the tissue parameters and a tolerance ``tol`` on sigma
+(absolute, units of eq. (wtot)) and returns continuum quantities with their
+error bars; the number of modes is chosen per amplitude
+(:mod:`galerkin_rod.resolution`) and recorded (``Equilibrium.n_modes``).
+Passing ``n_modes`` fixes the basis instead (a modal truncation study); the
+distance to the continuum is reported all the same.
+"""
+from __future__ import annotations
+
+from .params import Params
+
+__all__ = ["equilibria", "equilibrium", "branch"]
+
+
+def _params(params):
+    if not isinstance(params, Params):
+        raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
+    return params
+
+
+def equilibria(params, etas, tol=None, *, n_modes=None, surface="truncated"):
+    """Continuum equilibria of the folded branch at the amplitudes ``etas``.
+
+    Parameters
+    ----------
+    params : Params
+        (eps, alpha, gamma), eq. (const).
+    etas : array_like
+        Non-zero Lyapunov-Schmidt amplitudes ``<u, u_c>/<u_c, u_c>`` (eq.
+        (decomp)), one sign, increasing in ``|eta|``.
+    tol : float, optional
+        Tolerance on sigma (default :data:`galerkin_rod.resolution.DEFAULT_TOL`,
+        1e-8); every returned ``sigma_error`` is below it.
+    n_modes : int, optional
+        Fix the basis instead (``tol`` is then not allowed): the answers of
+        that N-mode problem, each with its ``sigma_error``.
+    surface : {"truncated", "exact"}
+
+    Returns
+    -------
+    list of Equilibrium
+
+    Raises
+    ------
+    EquilibriumError
+        ``"unresolved"`` where no basis up to
+        :data:`galerkin_rod.resolution.MAX_N` resolves sigma to ``tol`` (at or
+        past the continuum end of the branch), ``"not_elliptic"`` for a
+        fixed-basis solution without a continuum solution behind it, or the
+        Newton failure.
+    """
+    from .resolution import DEFAULT_TOL, resolved_equilibria
+    params = _params(params)
+    if n_modes is not None:
+        if tol is not None:
+            raise ValueError(f"tol = {tol!r} and n_modes = {n_modes!r} are exclusive: a tolerance "
+                             "chooses the basis, n_modes fixes it")
+        from .galerkin import GalerkinRod
+        return GalerkinRod(params, n_modes, surface=surface).equilibria(etas)
+    return resolved_equilibria(params, etas, DEFAULT_TOL if tol is None else tol, surface=surface)
+
+
+def equilibrium(params, eta, tol=None, *, n_modes=None, surface="truncated"):
+    """One continuum equilibrium at amplitude ``eta``; see :func:`equilibria`."""
+    from .equilibrium import check_eta
+    return equilibria(params, [check_eta(eta)], tol, n_modes=n_modes, surface=surface)[0]
+
+
+def branch(params, tol=None, *, n_modes=None, surface="truncated", **kwargs):
+    """The folded branch from sigma_c to its continuum end (loss of strong ellipticity).
+
+    Traced by pseudo-arclength continuation on a Galerkin basis
+    (:meth:`galerkin_rod.galerkin.GalerkinRod.branch`, keywords ``kwargs``),
+    ended at the continuum ellipticity limit with its error bars
+    (:func:`galerkin_rod.continuum.end_at_continuum`).  With ``tol`` the basis
+    is the smallest of :data:`galerkin_rod.resolution.LEVELS` whose branch
+    points are resolved to ``tol`` (checked at the points' amplitudes on the
+    next basis: ``branch.metadata["sigma_error"]`` holds the bound per point,
+    ``branch.metadata["n_modes"]`` the basis); points closer to the singular
+    end than any basis resolves carry their (larger) bound.  ``n_modes`` fixes
+    the basis instead.
+
+    Returns
+    -------
+    Branch
+    """
+    from .galerkin import GalerkinRod
+    from .resolution import DEFAULT_TOL, branch_errors
+    params = _params(params)
+    if n_modes is not None:
+        if tol is not None:
+            raise ValueError(f"tol = {tol!r} and n_modes = {n_modes!r} are exclusive: a tolerance "
+                             "chooses the basis, n_modes fixes it")
+        rod = GalerkinRod(params, n_modes, surface=surface)
+        return branch_errors(rod, rod.branch(**kwargs), None)
+    return branch_errors(None, None, DEFAULT_TOL if tol is None else tol, params=params,
+                         surface=surface, branch_kwargs=kwargs)
