@@ -9,8 +9,9 @@ functions (the tolerance is the question; ``docs/continuum.md``):
   estimate of ``|sigma_N - sigma_continuum|`` is below ``tol`` for each amplitude;
   amplitudes near the singular end of the branch simply go on to larger bases;
 * :func:`estimate_error` is that estimate: the answer of a basis is bounded by
-  its difference to the next larger basis, times the tail factor of the
-  measured ratio of successive differences (at least :data:`FIXED_SAFETY`),
+  its difference to the next larger basis, times the larger tail factor of an
+  exponential and an algebraic convergence model fitted to the last two
+  differences (at least :data:`FIXED_SAFETY`),
   plus the rounding floor :func:`sigma_floor`; the answer returned is the one
   of the next-to-last basis, the last one being its measuring stick;
 * :func:`fixed_n_error` gives the same distance for an answer of a fixed
@@ -51,40 +52,64 @@ RHO_MAX = 0.8
 FIXED_SAFETY = 1.5
 
 
-def sigma_floor(sigma):
-    """Rounding level of sigma on the branch: ``1e-12 + 256 eps |sigma|``.
+def sigma_floor(sigma, scale=1.0):
+    """Rounding level of sigma on the branch: ``1e-12 + 256 eps |sigma| + 1e-14 scale``.
 
-    Newton converges the gradient to 1e-10 relative to its scale; sigma follows
-    to about 1e-13 (differences between bases are at that level once resolved).
+    Newton converges the gradient to ``1e-10 scale`` (``scale`` the problem's
+    :attr:`~galerkin_rod.galerkin.GalerkinRod.residual_scale`); sigma follows
+    to about 1e-13 in the canonical case (scale 1), and to 3e-11 at scale 9e3
+    (eps = 0.375, gamma = 1000), where answers of different bases scatter by
+    that much once resolved.
     """
-    return 1e-12 + 256.0 * np.finfo(float).eps * abs(float(sigma))
+    return 1e-12 + 256.0 * np.finfo(float).eps * abs(float(sigma)) + 1e-14 * float(scale)
 
 
-def estimate_error(ns, sigmas):
+def _algebraic_order(n0, n1, n2, ratio):
+    """``p`` with ``(n0^-p - n1^-p) / (n1^-p - n2^-p) = ratio`` (bisection; inf if none)."""
+    f = lambda q: (n0 ** -q - n1 ** -q) / (n1 ** -q - n2 ** -q) - ratio
+    lo, hi = 1e-3, 60.0
+    if f(lo) > 0 or f(hi) < 0:
+        return math.inf if f(hi) < 0 else lo
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def estimate_error(ns, sigmas, scale=1.0):
     """A posteriori bound of ``|sigmas[-2] - sigma_continuum|`` from answers at sizes ``ns``.
 
     The answer of the next-to-last basis is the one bounded: the last basis is
-    the refinement that measures it.  With ``d2 = s_k - s_{k-1}`` and, from
-    three sizes, ``rho = |d2| / |d1|`` (``d1 = s_{k-1} - s_{k-2}``), the bound is
-    ``max(FIXED_SAFETY, 1 / (1 - rho)) |d2| + floor``: the tail of a geometric
-    series of differences, which holds for exponential convergence (``rho``
-    small: ``|d2|`` is nearly the error itself) and for the algebraic
-    convergence at the end of the branch (``rho`` of 0.4-0.6).  If the
-    differences do not shrink (``rho >= RHO_MAX``), ``inf``: not resolved.
+    the refinement that measures it.  With ``d2 = s_k - s_{k-1}`` the bound is
+    ``F |d2| + floor``, the tail factor ``F`` being the largest of
+    :data:`FIXED_SAFETY` and the tails of two convergence models fitted to the
+    last two differences (``d1 = s_{k-1} - s_{k-2}``, from three sizes):
+
+    * exponential, ``e(N) ~ exp(-c N)``: ``F = 1 / (1 - exp(-c (N_k - N_{k-1})))``;
+    * algebraic, ``e(N) ~ N^-p`` (the end of the branch): ``F = 1 / (1 - (N_{k-1} /
+      N_k)^p)``.
+
+    Fast exponential convergence gives ``F`` near 1 (``|d2|`` is nearly the
+    error itself); the algebraic model covers the slow convergence near the
+    singular end.  If the differences do not shrink (``|d2| >= RHO_MAX |d1|``),
+    ``inf``: not resolved.  ``scale`` enters the rounding floor (:func:`sigma_floor`).
     """
     s = [float(v) for v in sigmas]
+    ns = [float(n) for n in ns]
     if len(s) < 2:
         return math.inf
-    floor = sigma_floor(s[-2])
+    floor = sigma_floor(s[-2], scale)
     d2 = abs(s[-1] - s[-2])
     factor = FIXED_SAFETY
-    if len(s) >= 3:
+    if len(s) >= 3 and d2 > floor:
         d1 = abs(s[-2] - s[-3])
-        if d2 > floor:
-            rho = d2 / d1 if d1 > 0 else math.inf
-            if rho >= RHO_MAX:
-                return math.inf
-            factor = max(factor, 1.0 / (1.0 - rho))
+        if not d2 < RHO_MAX * d1:
+            return math.inf
+        n0, n1, n2 = ns[-3:]
+        c = math.log(d1 / d2) / (n1 - n0)
+        p = _algebraic_order(n0, n1, n2, d1 / d2)
+        factor = max(factor, 1.0 / -math.expm1(-c * (n2 - n1)),
+                     1.0 / -math.expm1(-p * math.log(n2 / n1)))
     return factor * d2 + floor
 
 
@@ -149,7 +174,9 @@ def fixed_n_error(d, etas, sigmas):
             except EquilibriumError:
                 ref.append(math.nan)
     ref = np.asarray(ref, dtype=float)
-    err = np.array([estimate_error((d.n_modes, fine.n_modes), (s, r)) for s, r in zip(sigmas, ref)])
+    scale = max(getattr(d, "residual_scale", 1.0), fine.residual_scale)
+    err = np.array([estimate_error((d.n_modes, fine.n_modes), (s, r), scale)
+                    for s, r in zip(sigmas, ref)])
     return np.where(np.isfinite(err), err, math.inf)
 
 
@@ -211,34 +238,47 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
     hist = [[] for _ in etas]        # (N, sigma, Equilibrium) of each amplitude
     out = [None] * etas.size
     last = [None] * etas.size
+    gone = {}
     pending = list(range(etas.size))
     for n in levels:
         if not pending:
             break
         rod = GalerkinRod(params, n, surface=surface)
         for i, q in zip(pending, _solve_level(rod, etas[pending])):
-            last[i] = q
             if isinstance(q, EquilibriumError):
-                hist[i].clear()           # no answer at this size: the sequence restarts
+                if hist[i]:
+                    # solutions that vanish as the basis grows: past the continuum end (or a
+                    # spurious discrete branch); no larger basis will resolve them
+                    gone[i] = (f"the {hist[i][-1][0]}-mode problem has an equilibrium there "
+                               f"(sigma = {hist[i][-1][1]:.10g}) but the {n}-mode problem has "
+                               f"none ({q.reason}): a discrete artefact with no continuum "
+                               "solution behind it")
+                last[i] = q
                 continue
+            last[i] = q
             hist[i].append((n, q.sigma, q))
-            err = estimate_error([h[0] for h in hist[i]], [h[1] for h in hist[i]])
+            err = estimate_error([h[0] for h in hist[i]], [h[1] for h in hist[i]], rod.residual_scale)
             if err <= tol:
                 out[i] = hist[i][-2][2].with_error(err)
-        pending = [i for i in pending if out[i] is None]
+        pending = [i for i in pending if out[i] is None and i not in gone]
+        if gone:
+            break
+    pending = [i for i in range(etas.size) if out[i] is None]
     if pending:
-        i = pending[0]
+        i = min(gone) if gone else pending[0]
         q = last[i]
-        if isinstance(q, EquilibriumError):
+        if i in gone:
+            why = gone[i]
+        elif isinstance(q, EquilibriumError):
             why = f"the {levels[-1]}-mode problem has no continuum state there ({q})"
         else:
-            err = estimate_error([h[0] for h in hist[i]], [h[1] for h in hist[i]])
+            err = estimate_error([h[0] for h in hist[i]], [h[1] for h in hist[i]], rod.residual_scale)
             why = (f"the error estimate is {err:.3g} with {hist[i][-1][0] if hist[i] else '?'} modes "
                    f"(sigma = {q.sigma:.10g}); near the end of the branch the modal series "
                    "converges only algebraically, and past it there is no continuum solution")
         raise EquilibriumError(
-            f"sigma at eta = {etas[i]:.10g} is not resolved to tol = {tol:.3g} by {levels[-1]} "
-            f"modes: {why}", "unresolved", why, float(etas[i]))
+            f"sigma at eta = {etas[i]:.10g} is not resolved to tol = {tol:.3g} (bases tried up to "
+            f"{n} modes): {why}", "unresolved", why, float(etas[i]))
     return out
 
 
@@ -288,8 +328,9 @@ def _crease_error(rod, br, fine):
         sig2 = fine.equilibrium(eta2, check=True).sigma
     except (EquilibriumError, ValueError):
         return ev, math.inf, math.inf
-    return (ev, estimate_error((rod.n_modes, fine.n_modes), (ev.eta, eta2)),
-            estimate_error((rod.n_modes, fine.n_modes), (ev.sigma, sig2)))
+    scale = fine.residual_scale
+    return (ev, estimate_error((rod.n_modes, fine.n_modes), (ev.eta, eta2), scale),
+            estimate_error((rod.n_modes, fine.n_modes), (ev.sigma, sig2), scale))
 
 
 def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwargs=None):

@@ -1,0 +1,198 @@
+"""Continuum answers on demand (issue 10): the error bounds, the refusal of non-continuum
+states, batch independence, and the reproducers of the issue.
+
+Independent routes: closed-form convergent sequences for the estimator, the first-integral
+route (eqs. (M), (C)) and much finer fixed bases for the equilibria.
+"""
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+
+import galerkin_rod as gr
+from galerkin_rod import CANONICAL, EquilibriumError, GalerkinRod, Params
+from galerkin_rod.first_integrals import FirstIntegralRod
+from galerkin_rod.resolution import (FIXED_SAFETY, estimate_error, fixed_n_error,
+                                     resolved_equilibria, sigma_floor)
+
+from strategies import box_params, examples
+
+
+# --------------------------------------------------------------------------- the estimator
+@pytest.mark.parametrize("rate", [0.3, 0.8, 1.6])
+def test_estimate_covers_exponential_convergence_without_overstating(rate):
+    ns = [12, 16, 24, 32]
+    exact = 0.27
+    s = [exact + 3.0 * math.exp(-rate * n) for n in ns]
+    for k in range(2, len(ns) + 1):
+        bound = estimate_error(ns[:k], s[:k])
+        err = abs(s[k - 2] - exact)           # the bound is for the next-to-last answer
+        assert err <= bound <= 100 * err + sigma_floor(exact)
+
+
+@pytest.mark.parametrize("p", [1.5, 1.8, 2.5])
+def test_estimate_covers_algebraic_convergence(p):
+    ns = [24, 32, 48, 64, 96]
+    exact = 0.2454
+    s = [exact + 0.27 * n ** -p for n in ns]
+    for k in range(3, len(ns) + 1):
+        assert abs(s[k - 2] - exact) <= estimate_error(ns[:k], s[:k])
+
+
+def test_estimate_refuses_non_converging_sequences():
+    assert estimate_error([12], [0.3]) == math.inf
+    assert estimate_error([12, 16, 24], [0.3, 0.31, 0.33]) == math.inf      # growing differences
+    # differences at the rounding floor: the floor (plus the tiny difference) bounds the error
+    assert estimate_error([12, 16, 24], [0.3, 0.3 + 1e-15, 0.3]) == pytest.approx(sigma_floor(0.3), rel=1e-2)
+    two = estimate_error([16, 32], [0.3, 0.3 + 1e-6])
+    assert two == pytest.approx(FIXED_SAFETY * 1e-6 + sigma_floor(0.3), rel=1e-9)
+
+
+# ------------------------------------------------------------------ resolved equilibria
+@pytest.fixture(scope="module")
+def first_integral_reference():
+    etas = [0.02, 0.05, 0.08, 0.1, 0.11]
+    orbs = FirstIntegralRod(CANONICAL, n_nodes=1024).walk(etas)
+    return etas, [o.sigma for o in orbs]
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10])
+def test_resolved_equilibria_cover_the_first_integral_route(first_integral_reference, tol):
+    """Every bound covers the distance to an independent route and stays below tol; on the
+    smooth interior it overstates the true error by at most about 100 times."""
+    etas, ref = first_integral_reference
+    eqs = gr.equilibria(CANONICAL, etas, tol=tol)
+    for q, s in zip(eqs, ref):
+        err = abs(q.sigma - s)
+        assert q.sigma_error <= tol
+        # the reference's own error: the Newton floor of the first-integral route, up to 4e-11
+        # (docs/branch.md section 1: its difference from 2048 nodes)
+        assert err <= q.sigma_error + 5e-11
+        if err > 1e-10:
+            assert q.sigma_error <= 100 * err
+    # more modes towards the singular end, and recorded
+    ns = [q.n_modes for q in eqs]
+    assert ns == sorted(ns) and ns[-1] > ns[0]
+
+
+def test_fixed_basis_answers_carry_their_distance_to_the_continuum(first_integral_reference):
+    etas, ref = first_integral_reference
+    eqs = GalerkinRod(CANONICAL, 16).equilibria(etas)
+    for q, s in zip(eqs, ref):
+        err = abs(q.sigma - s)
+        assert err <= q.sigma_error + 5e-11          # the reference's own floor, as above
+        if err > 1e-10:
+            assert q.sigma_error <= 100 * err
+    assert eqs[-1].sigma_error > 1e-7           # 16 modes at eta = 0.11: 5e-7 off
+
+
+def test_unresolvable_amplitudes_raise_instead_of_returning_a_discrete_answer():
+    """Past the continuum end (eta_e = 0.11659) no basis resolves sigma."""
+    with pytest.raises(EquilibriumError) as info:
+        gr.equilibria(CANONICAL, [0.05, 0.117], tol=1e-8)
+    assert info.value.status == "unresolved" and info.value.eta == 0.117
+
+
+def test_tol_and_n_modes_are_exclusive_and_tol_is_checked():
+    with pytest.raises(ValueError, match="exclusive"):
+        gr.equilibria(CANONICAL, [0.05], tol=1e-8, n_modes=16)
+    with pytest.raises(ValueError, match="tol"):
+        gr.equilibria(CANONICAL, [0.05], tol=-1.0)
+    with pytest.raises(TypeError, match="check"):
+        GalerkinRod(CANONICAL, 8).equilibria([0.05], check="no")
+
+
+# ------------------------------------------------------------------------- reproducers
+def test_spurious_states_of_small_bases_are_refused():
+    """The issue's reproducers: Newton solutions with residual 1e-15 and Legendre margins
+    of -2.6e8 and -8.9e8 (5 negative Hessian eigenvalues) are not continuum states."""
+    rod = GalerkinRod(Params(0.2732122566197932, 0.0, 11.271519385766954), 8)
+    with pytest.raises(EquilibriumError) as info:
+        rod.equilibria([0.01, 0.03])
+    assert info.value.status == "not_elliptic" and info.value.eta == 0.03
+    rod = GalerkinRod(Params(0.06239507659745761, 0.964930208280478, 92.2731556890727), 64)
+    with pytest.raises(EquilibriumError) as info:
+        rod.equilibrium(0.020257774794445793)
+    assert info.value.status == "not_elliptic"
+
+
+def test_batch_and_single_agree_within_their_bounds():
+    """At N = 8 the batch and the single solve find different discrete solutions (0.3766 and
+    0.4201; finite differences: 0.41607); both bounds cover the continuum value, and the
+    resolved answers agree with each other, with a 64-mode basis and with the issue's finite
+    differences."""
+    p = Params(0.015102439644211957, 0.5657310510258305, 0.10358159435228491)
+    etas = [0.005, 0.01, 0.02, 0.03, 0.04, 0.05]
+    batch = GalerkinRod(p, 8).equilibria(etas)[-1]
+    single = GalerkinRod(p, 8).equilibrium(0.05)
+    good = resolved_equilibria(p, etas)[-1]
+    alone = resolved_equilibria(p, [0.05])[0]
+    assert abs(good.sigma - alone.sigma) <= good.sigma_error + alone.sigma_error
+    assert good.sigma_error <= 1e-8
+    for q in (batch, single):
+        assert abs(q.sigma - good.sigma) <= q.sigma_error
+    fine = GalerkinRod(p, 64).equilibrium(0.05)            # a finer basis
+    assert abs(fine.sigma - good.sigma) <= good.sigma_error + 1e-11
+    assert abs(good.sigma - 0.41607) < 1e-4     # finite differences (issue 10): 0.41607
+
+
+def test_large_gamma_branch_runs():
+    """gamma = 1e4: the gradient tolerance is relative to the problem's scale."""
+    br = GalerkinRod(Params(0.05, 0.5, 1e4)).branch()
+    assert len(br) > 3 and br.status in ("completed", "unresolved")
+    assert br.events[0].kind == "bifurcation"
+
+
+# --------------------------------------------------------------- the whole parameter box
+def _branch_amplitudes(p):
+    sc = float(gr.sigma_c(p))
+    assume(sc < 0.98)
+    rod = GalerkinRod(p, 12)
+    try:
+        reach = rod.series().validity()
+    except (ValueError, np.linalg.LinAlgError):
+        assume(False)
+    assume(np.isfinite(reach) and reach > 1e-6)
+    return rod, np.array([0.3, 0.7]) * reach
+
+
+@given(box_params())
+@settings(max_examples=examples(0.4))
+def test_resolved_answers_over_the_box(p):
+    """(a) bounds cover the distance to a 128-mode answer, (b) returned states are strongly
+    elliptic, (c) batch and single answers agree within their bounds."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rod, etas = _branch_amplitudes(p)
+        try:
+            eqs = resolved_equilibria(p, etas, tol=1e-8)
+        except EquilibriumError as exc:
+            assert exc.status in ("unresolved", "not_elliptic", "max_iter", "domain", "singular"), exc
+            return
+        try:
+            fine = GalerkinRod(p, 128).equilibria(etas, check=False)
+        except EquilibriumError:
+            assume(False)
+        for q, f in zip(eqs, fine):       # the reference's own rounding: sigma_floor at its scale
+            assert abs(q.sigma - f.sigma) <= q.sigma_error + sigma_floor(f.sigma, f.model.residual_scale)
+            assert q.model.legendre_margin(q.a, q.sigma) > 0
+        alone = resolved_equilibria(p, etas[-1:], tol=1e-8)[0]
+        assert abs(alone.sigma - eqs[-1].sigma) <= alone.sigma_error + eqs[-1].sigma_error
+
+
+@given(box_params())
+@settings(max_examples=examples(0.4))
+def test_fixed_basis_never_returns_a_non_elliptic_state(p):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rod, etas = _branch_amplitudes(p)
+        for n in (6, 8):
+            r = GalerkinRod(p, n)
+            try:
+                eqs = r.equilibria(np.concatenate([etas, [2.0 * etas[-1]]]))
+            except EquilibriumError:
+                continue
+            for q in eqs:
+                assert r.legendre_margin(q.a, q.sigma) > 0
