@@ -49,7 +49,7 @@ QUADRATURE_TOL = 5e-7
 MAX_NODES = 1536
 
 #: Numbers of last marched points the expansions are fitted on.
-WINDOWS = (6, 7, 8, 9, 10)
+WINDOWS = (5, 6, 7, 8)
 
 # Expansions of eta(m) and sigma(m) near the limit.  The orbit passes a saddle of the level
 # function of (C) at level distance delta ~ m^2 (1 + O(m)); integrals over such an orbit are
@@ -108,44 +108,57 @@ def _fits(m, eta, sigma, windows):
     return out
 
 
-def _march(rod, eta0, guess, m_stop, max_solves):
-    """First-integral equilibria from eta0 towards the limit (see the module docstring)."""
+def _predict(pts, target):
+    """``(mu_min, M, sigma)`` at ``target`` by Lagrange extrapolation through the last points."""
+    last = pts[-3:]
+    e = [p[0] for p in last]
+    z = [np.array([o.mu_min, o.M, o.sigma]) for _, o in last]
+    g = np.zeros(3)
+    for i, zi in enumerate(z):
+        w = 1.0
+        for j, ej in enumerate(e):
+            if j != i:
+                w *= (target - ej) / (e[i] - ej)
+        g += w * zi
+    return tuple(g)
+
+
+def _march(rod, eta0, guess, m_stop, max_solves, eta_hi=None):
+    """First-integral equilibria from eta0 towards the limit (see the module docstring).
+
+    Each target halves the distance to the limit predicted by a linear fit of
+    ``m^2`` through the last two points (the first step goes 30 % of the way to
+    ``eta_hi``, an amplitude known to lie beyond the limit, or 2 % of eta0);
+    a target where the orbit solver fails is halved towards the last point up
+    to four times.
+    """
     orb = rod.solve(eta0, guess)
     pts = [(eta0, orb)]
-    target = None
     while orb.legendre_margin > m_stop and len(pts) < max_solves:
+        ep = pts[-1][0]
         if len(pts) == 1:
-            # no slope yet: m^2 ~ k (eta_e - eta) with k unknown; a small first step
-            target = eta0 * (1.0 + 0.02)
+            target = eta0 + 0.3 * (eta_hi - eta0) if eta_hi is not None else eta0 * 1.02
         else:
             (e1, o1), (e2, o2) = pts[-2], pts[-1]
             y1, y2 = o1.legendre_margin ** 2, o2.legendre_margin ** 2
             est = e2 + y2 * (e2 - e1) / (y1 - y2) if y1 > y2 else e2 + 2.0 * (e2 - e1)
             target = e2 + 0.5 * (est - e2)
-        (ep, op) = pts[-1]
-        g = (op.mu_min, op.M, op.sigma)
-        if len(pts) >= 2:              # linear predictor in eta
-            (eq, oq) = pts[-2]
-            zq = np.array([oq.mu_min, oq.M, oq.sigma])
-            zp = np.array(g)
-            g = tuple(zp + (zp - zq) * (target - ep) / (ep - eq))
-        try:
-            orb = rod.solve(target, g)
-        except FirstIntegralError:
-            # too close: halve the step once, else stop with what we have
-            target = ep + 0.5 * (target - ep)
+        new = None
+        for _ in range(5):
             try:
-                orb = rod.solve(target, (op.mu_min, op.M, op.sigma))
-            except FirstIntegralError:
+                new = rod.solve(target, _predict(pts, target))
                 break
-        if not orb.legendre_margin > 0:
+            except FirstIntegralError:
+                target = ep + 0.5 * (target - ep)
+        if new is None or not new.legendre_margin > 0:
             break
+        orb = new
         pts.append((target, orb))
     return pts
 
 
-def ellipticity_limit(params, eta0, guess, *, n_nodes=(384, 512), m_stop=M_STOP, windows=WINDOWS,
-                      max_solves=30, surface="truncated"):
+def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP, windows=WINDOWS,
+                      max_solves=30, surface="truncated", eta_hi=None, n_refined=3):
     """Continuum amplitude and imbalance where the smooth branch ends (loss of ellipticity).
 
     Parameters
@@ -160,9 +173,12 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(384, 512), m_stop=M_STOP,
         equilibrium), or a callable ``rod -> guess``.
     n_nodes : pair of int
         Node counts of the orbit quadrature: the march runs at the first, the
-        fitted points are solved again at the second (and at 1.5 times more
-        nodes while the estimate changes by more than ``QUADRATURE_TOL``, up to
+        last ``n_refined`` points are solved again at the second (while that
+        changes the estimate by more than ``QUADRATURE_TOL``, the fitted points
+        move to the finer set and the next one has 1.5 times more nodes, up to
         ``MAX_NODES``); the last change enters the error bar.
+    eta_hi : float, optional
+        An amplitude beyond the limit (e.g. the N-mode event): sets the first step.
     m_stop : float
         Legendre margin at which the march stops.
     windows : tuple of int
@@ -181,8 +197,8 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(384, 512), m_stop=M_STOP,
     coarse_n, fine_n = n_nodes
     rod = FirstIntegralRod(params, surface=surface, n_nodes=coarse_n)
     g = guess(rod) if callable(guess) else guess
-    pts = _march(rod, eta0, g, m_stop, max_solves)
-    need = max(windows)
+    pts = _march(rod, eta0, g, m_stop, max_solves, eta_hi)
+    need = min(windows) + 1
     if len(pts) < need or pts[-1][1].legendre_margin > 2.0 * m_stop:
         raise FirstIntegralError(
             f"the march towards the ellipticity limit stopped at eta = {pts[-1][0]:.10g} with "
@@ -200,29 +216,31 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(384, 512), m_stop=M_STOP,
         return (float(np.median([v[0] for v in fits.values()])),
                 float(np.median([v[1] for v in fits.values()])))
 
-    # the quadrature error: the fitted points again on finer node sets, until the estimate
-    # changes by less than QUADRATURE_TOL (or the finest set is reached)
-    fits_c = fitted(window)
-    counts = [coarse_n]
-    n = fine_n
-    while True:
-        fine_rod = FirstIntegralRod(params, surface=surface, n_nodes=n)
-        fine_rod._jacobian_last = rod._jacobian_last   # the same equations, a finer quadrature
-        fine = []
-        for e, o in window:
+    # the quadrature error: the last n_refined points again on a finer node set; while that
+    # changes the estimate by more than QUADRATURE_TOL, the whole window moves to the finer set
+    def solved_on(n, points):
+        r = FirstIntegralRod(params, surface=surface, n_nodes=n)
+        r._jacobian_last = rod._jacobian_last       # the same equations, another quadrature
+        out = []
+        for e, o in points:
             try:
-                fine.append((e, fine_rod.solve(e, (o.mu_min, o.M, o.sigma))))
-            except FirstIntegralError:
-                break
-        if len(fine) < len(window):
-            raise FirstIntegralError(f"the {n}-node quadrature failed near the ellipticity limit "
-                                     f"(at eta = {window[len(fine)][0]:.10g})")
+                out.append((e, r.solve(e, (o.mu_min, o.M, o.sigma))))
+            except FirstIntegralError as exc:
+                raise FirstIntegralError(f"the {n}-node quadrature failed near the ellipticity "
+                                         f"limit (at eta = {e:.10g}): {exc}") from None
+        return out
+
+    counts = [coarse_n]
+    base, n = window, fine_n
+    while True:
+        fits_c = fitted(base)
+        fine = base[:-n_refined] + solved_on(n, base[-n_refined:])
         counts.append(n)
         fits_f = fitted(fine)
         (ec, sc), (eta_e, sigma_e) = medians(fits_c), medians(fits_f)
         if max(abs(eta_e - ec), abs(sigma_e - sc)) < QUADRATURE_TOL or n >= MAX_NODES:
             break
-        window, fits_c, rod = fine, fits_f, fine_rod
+        base = solved_on(n, base)
         n = min(MAX_NODES, (3 * n) // 2 // 2 * 2)
     ef = np.array([v[0] for v in fits_f.values()])
     sf = np.array([v[1] for v in fits_f.values()])
@@ -236,12 +254,12 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(384, 512), m_stop=M_STOP,
               f"singular (margin ~ sqrt(eta_e - eta); last smooth equilibrium at eta = {last_eta:.8f}, "
               f"margin {last.legendre_margin:.3f}); no smooth equilibrium exists beyond")
     return EllipticityLimit(eta_e, sigma_e, eta_err, sig_err, reason, float(last_eta),
-                            float(last.legendre_margin), len(pts) + (len(counts) - 1) * len(window), details)
+                            float(last.legendre_margin), len(pts) + (len(counts) - 1) * n_refined, details)
 
 
 #: Legendre margins of the branch points tried, in order, as seeds of the continuum march
 #: (a point with a margin near 0.2 is close to the limit yet well resolved by a modest basis).
-SEED_MARGINS = (0.15, 0.3, 0.5)
+SEED_MARGINS = (0.3, 0.5, 0.15)
 
 
 def _seeds(branch, upto):
@@ -301,7 +319,8 @@ def end_at_continuum(d, branch):
         try:
             lim = ellipticity_limit(d.params, abs(float(branch.eta[i])),
                                     lambda fi, f=f, sig=sig: fi.guess_from_fields(
-                                        f.mu, f.mu_x, f.theta_x, sig), surface=d.surface)
+                                        f.mu, f.mu_x, f.theta_x, sig), surface=d.surface,
+                                    eta_hi=abs(disc.eta))
             break
         except FirstIntegralError as exc:
             failures.append(f"seed eta = {branch.eta[i]:.6g}: {exc}")

@@ -409,7 +409,7 @@ class FirstIntegralRod:
         for it in range(max_iter):
             dz = np.linalg.solve(J, -r)
             z_new = z + dz
-            step = float(np.max(np.abs(dz) / np.maximum(np.abs(z_new), 1e-3)))
+            step = float(np.max(np.abs(dz) / self._unknown_scales(z_new)))
             try:
                 r_new, orb_new = self._residual(z_new, eta)
             except FirstIntegralError:
@@ -440,21 +440,32 @@ class FirstIntegralRod:
         raise FirstIntegralError(f"Newton on the first integrals did not converge at eta = {eta!r} "
                                  f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")
 
+    def _unknown_scales(self, z):
+        """Scales of ``(mu_min, M, sigma)`` for steps and difference quotients.
+
+        ``mu_min`` is measured against the size of the orbit, ``mu0 - mu_min``
+        (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``M`` and
+        ``sigma`` against their magnitude (at least 1e-3).
+        """
+        return np.array([max(abs(self.mu0 - z[0]), 1e-6 * self.mu0), max(abs(z[1]), 1e-3),
+                         max(abs(z[2]), 1e-3)])
+
     def _fd_jacobian(self, z, r, eta):
         """Forward-difference Jacobian of :meth:`_residual` at ``z`` (residual ``r`` there)."""
         J = np.empty((3, 3))
+        scales = self._unknown_scales(z)
         for j in range(3):
             # near the ellipticity limit a forward step can leave the set of smooth orbits:
             # then step backwards, then shorter
             for h in (1e-6, -1e-6, 1e-7, -1e-7):
-                h *= max(abs(z[j]), 1e-3)
+                h *= scales[j]
                 zp = z.copy()
                 zp[j] += h
                 try:
                     J[:, j] = (self._residual(zp, eta)[0] - r) / h
                     break
                 except FirstIntegralError:
-                    if h < 0 and abs(h) < 1e-6 * max(abs(z[j]), 1e-3):
+                    if h < 0 and abs(h) < 1e-6 * scales[j]:
                         raise
         return J
 
