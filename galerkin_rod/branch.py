@@ -57,8 +57,11 @@ EVENT_KINDS = ("bifurcation", "fold", "stability", "stop")
 #: ``Branch.status`` values: ``"completed"`` (the requested end was reached: ``eta_max``, a
 #: sigma bound or a ``stop_at`` event) and the ways a branch is cut short (``stop_reason``
 #: says where): the step limit, a step below ``ds_min``, a corrector that found no
-#: equilibrium.  Files written before version 0.1.0 may hold ``"failed"``.
-STATUSES = ("completed", "max_steps", "step_too_small", "corrector_failed")
+#: equilibrium; and ``"unresolved"``: the branch has no continuum meaning beyond its last point
+#: (the basis does not resolve it, :func:`galerkin_rod.continuum.cut_unresolved`, or the
+#: continuum end could not be located, :func:`galerkin_rod.continuum.end_at_continuum`).
+#: Files written before version 0.1.0 may hold ``"failed"``.
+STATUSES = ("completed", "max_steps", "step_too_small", "corrector_failed", "unresolved")
 
 _ARRAY_KEYS = ("sigma", "eta", "solutions", "n_negative", "stable")
 

@@ -365,14 +365,60 @@ def end_at_continuum(d, branch):
                   events + [stop], meta, branch.status, why)
 
 
+#: A branch point whose top-quarter modal coefficients reach this fraction of the leading ones
+#: (:meth:`GalerkinRod.modal_tail`) while strong ellipticity is far from lost (Legendre margin
+#: above :data:`TAIL_MARGIN`) is not resolved by the basis: the branch stops before it.  Near
+#: the singular end the tail grows like N^-2 on every branch (canonical case: 2e-2, 3e-3 and
+#: 9e-4 at the N-mode event for N = 8, 16, 24, where the margin is below 0.3), which is why
+#: that stretch does not count; the issue's unresolved branches pass 1e-2 at margins of 0.95
+#: and more, on their way to folds that move with N.
+TAIL_TOL = 1e-2
+TAIL_MARGIN = 0.5
+
+
+def cut_unresolved(d, branch):
+    """End ``branch`` before its first point that the basis of ``d`` does not resolve.
+
+    Uses ``d.modal_tail`` (a discretisation without it is left alone).  The
+    points from the first one with a tail above :data:`TAIL_TOL` (and a
+    Legendre margin above :data:`TAIL_MARGIN`) on are dropped, with their events; the status becomes ``"unresolved"`` and the
+    stop reason says where and what to do (more modes: ``gr.branch(params,
+    tol=...)`` or a larger ``n_modes``).
+    """
+    from .branch import Branch, Event
+    tail = getattr(d, "modal_tail", None)
+    if tail is None or len(branch) < 2:
+        return branch
+    tails = np.array([tail(a) for a in branch.solutions])
+    margin = branch.event_values.get("ellipticity", np.ones(len(branch)))
+    bad = np.flatnonzero((tails > TAIL_TOL) & (margin > TAIL_MARGIN))
+    if bad.size == 0:
+        return branch
+    k = int(bad[0])
+    last = k - 1
+    why = (f"the {getattr(d, 'n_modes', '?')}-mode basis does not resolve the branch beyond "
+           f"eta = {branch.eta[last]:.6g} (sigma = {branch.sigma[last]:.8g}): at eta = "
+           f"{branch.eta[k]:.6g} the top quarter of the modes holds {tails[k]:.1e} of the "
+           f"solution (> {TAIL_TOL:g}); points past it would be answers of the discrete problem "
+           "only. Use more modes (n_modes, or gr.branch(params, tol=...))")
+    events = [e for e in branch.events if e.kind != "stop" and e.index < last]
+    stop = Event("stop", branch.eta[last], branch.sigma[last], why,
+                 (branch.eta[last], branch.eta[last]), False, branch.solutions[last], last)
+    meta = dict(branch.metadata, modal_tail=[float(t) for t in tails[:k]])
+    return Branch(branch.sigma[:k], branch.eta[:k], branch.solutions[:k], branch.n_negative[:k],
+                  branch.stable[:k], {key: v[:k] for key, v in branch.event_values.items()},
+                  events + [stop], meta, "unresolved", why)
+
+
 def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
                            direction=+1, progress=None, **changes):
     """The ``branch()`` of every discretisation: trace, then end at the continuum limit.
 
     Pseudo-arclength continuation (:func:`galerkin_rod.continuation.trace_branch`)
     on ``d`` with ``settings`` (``eta_max``, ``max_steps`` and ``changes``
-    override it); with ``"ellipticity"`` in ``stop_at`` the result goes
-    through :func:`end_at_continuum`.  See :meth:`GalerkinRod.branch`.
+    override it); the branch stops where its basis stops resolving it
+    (:func:`cut_unresolved`), and with ``"ellipticity"`` in ``stop_at`` it ends
+    at the continuum limit (:func:`end_at_continuum`).  See :meth:`GalerkinRod.branch`.
     """
     from ._progress import continuation_progress
     from .analytic import _warn_no_bifurcation
@@ -383,4 +429,7 @@ def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at
     _warn_no_bifurcation(d.sigma_c())
     with continuation_progress(progress, "branch") as report:
         br = trace_branch(d, s, direction=direction, progress=report, stop_at=stop_at)
-    return end_at_continuum(d, br) if "ellipticity" in stop_at else br
+    if "ellipticity" not in stop_at:
+        return br            # a study of the discrete problem: its own branch, as traced
+    br = cut_unresolved(d, br)
+    return end_at_continuum(d, br) if br.status != "unresolved" else br

@@ -950,6 +950,26 @@ class GalerkinRod:
         """
         return self._orbit_min(a, lambda mu, p, q: self.density.legendre_margin(mu, p, q, sigma))
 
+    def modal_tail(self, a):
+        """Resolution test of a state: the largest top-quarter coefficient over the largest one.
+
+        For each of the four coefficient blocks (``xi`` sine and cosine modes,
+        ``theta`` sine and cosine modes) the ratio of the largest ``|a_k|``
+        among the top quarter of the modes to the largest ``|a_k|`` of the block;
+        the maximum over the blocks.  A resolved smooth profile has a tail near
+        rounding; a tail of 1e-3 or more means that the basis does not hold the
+        profile (Chebfun's chopping idea applied to a fixed basis).
+        """
+        a = self._check_a(a)
+        n, N = self.basis.dim, self.n_modes
+        k = max(1, N // 4)
+        out = 0.0
+        for blk in (a[:N], a[N:n], a[n:n + N], a[n + N:]):
+            top = float(np.max(np.abs(blk)))
+            if top > 0.0:
+                out = max(out, float(np.max(np.abs(blk[-k:]))) / top)
+        return out
+
     def legendre_margins(self, A, sigmas, refine_below=0.05):
         """:meth:`legendre_margin` of each row of ``A`` at ``sigmas``, batched.
 

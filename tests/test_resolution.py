@@ -196,3 +196,29 @@ def test_fixed_basis_never_returns_a_non_elliptic_state(p):
                 continue
             for q in eqs:
                 assert r.legendre_margin(q.a, q.sigma) > 0
+
+
+# ------------------------------------------------------------- branches the basis loses
+@pytest.mark.parametrize("P", [(0.015102439644211957, 0.5657310510258305, 0.10358159435228491),
+                               (0.002, 0.2, 0.05)])
+def test_unresolved_branches_stop_and_say_where(P):
+    """The issue's branches that run to eta = 1 as "completed" while their fold moves with N
+    (sigma_fold 0.2453 at N = 24, 0.2147 at N = 48) now stop where the basis loses them; a
+    larger basis resolves further, and the 48-mode sigma agrees with the 24-mode one on the
+    stretch that both call resolved."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        b24 = GalerkinRod(Params(*P), 24).branch()
+        b48 = GalerkinRod(Params(*P), 48).branch()
+    for b in (b24, b48):
+        assert b.status == "unresolved" and "does not resolve the branch beyond" in b.stop_reason
+        assert not b.events_of("fold")
+        assert b.events[-1].kind == "stop" and not b.events[-1].converged
+    assert abs(b48.eta[-1]) > abs(b24.eta[-1])
+    s48 = np.interp(b24.eta[1:], b48.eta, b48.sigma)
+    assert np.max(np.abs(s48 - b24.sigma[1:])) < 1e-3 * abs(b24.sigma[0])
+
+
+def test_resolved_branch_to_eta_max_is_completed():
+    b = GalerkinRod(Params(0.001, 0.2, 5.0), 24).branch()
+    assert b.status == "completed" and b.eta[-1] == pytest.approx(1.0)
