@@ -245,7 +245,7 @@ def _paper_pitchfork(p, state, out):
 def _paper_branch(p, state, out):
     rod, br = _trace(p, 24, "truncated", 1.0, 200, ("ellipticity",), progress=False)
     state["rod"], state["br"] = rod, br
-    print(f"{len(br)} points from sigma_c to the ellipticity event; unstable everywhere: "
+    print(f"{len(br)} points from sigma_c to the continuum end of the branch; unstable everywhere: "
           f"{bool(np.all(br.n_negative[1:] >= 1))} (negative Hessian eigenvalues: "
           f"{sorted(set(br.n_negative[1:].tolist()))})", file=out)
     _print_events(br, out)
@@ -259,8 +259,13 @@ def _paper_branch(p, state, out):
     fi = locate_crease(p, 0.9 * cr.eta, 1.1 * cr.eta)
     print(f"crease from the first integrals (M), (C) (continuum): eta = {fi.eta:.12f} "
           f"+- {fi.error:.0e}, sigma = {fi.sigma:.12f}", file=out)
-    print("the discrete ellipticity event converges only algebraically in n_modes; its "
-          "continuum location comes from the first-integral route (docs/branch.md)", file=out)
+    end = [e for e in br.events_of("ellipticity") if not e.discrete]
+    if end:
+        e = end[0]
+        print(f"continuum end (loss of strong ellipticity, first-integral route and saddle-passage "
+              f"extrapolation, docs/continuum.md): eta = {e.eta:.9f} +- {e.eta_error:.1e}, "
+              f"sigma = {e.sigma:.9f} +- {e.sigma_error:.1e}; the 24-mode event beyond it is "
+              "the discrete problem's", file=out)
 
 
 def _paper_figures(folder):
@@ -329,7 +334,12 @@ def _print_events(br, out):
     for ev in br.events:
         where = f"eta = {ev.eta:.10f}, sigma = {ev.sigma:.10f}"
         flag = "" if ev.converged else "  [not converged]"
-        print(f"  {ev.kind:12s} {where}  (bracket {ev.bracket[1] - ev.bracket[0]:.1e}){flag}", file=out)
+        if ev.discrete:
+            size = f"(bracket {ev.bracket[1] - ev.bracket[0]:.1e}"
+            size += ", the discrete problem's)" if ev.kind == "ellipticity" else ")"
+        else:
+            size = f"(continuum: +- {ev.eta_error:.1e} in eta, +- {ev.sigma_error:.1e} in sigma)"
+        print(f"  {ev.kind:12s} {where}  {size}{flag}", file=out)
         if ev.kind == "stop":
             print(f"  {'':12s} {ev.message}", file=out)
 
@@ -341,9 +351,11 @@ def _save_figures(rod, br, outdir, stem):
     from .shapes import deformed_shape
     os.makedirs(outdir, exist_ok=True)
     paths = []
+    import matplotlib.pyplot as plt
     fig, _ = plot_branch(br, mirror=True)
     paths.append(os.path.join(outdir, f"{stem}_branch.png"))
     fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
     picks = np.unique(np.linspace(1, len(br) - 1, min(4, len(br) - 1)).round().astype(int))
     x = np.linspace(0.0, 1.0, 801)
     shapes, labels = [], []
@@ -354,9 +366,11 @@ def _save_figures(rod, br, outdir, stem):
     fig, _ = plot_fields(shapes, labels)
     paths.append(os.path.join(outdir, f"{stem}_fields.png"))
     fig.savefig(paths[-1], dpi=120)
-    fig, _ = plot_shapes(shapes, labels, spacing=0.5)
+    plt.close(fig)
+    fig, _ = plot_shapes(shapes, labels)
     paths.append(os.path.join(outdir, f"{stem}_shapes.png"))
     fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
     return paths
 
 

@@ -483,7 +483,9 @@ def _mark_events(ax, branch, sgn, xy, first):
                 continue        # the trace ended at an event: that marker says it
             name = f"end of trace ({branch.status})"
         else:
-            name = f"{ev.kind} ({_n_label(branch)})" if discrete else ev.kind
+            name = (f"{ev.kind} ({_n_label(branch)})" if discrete
+                    else f"{ev.kind} (continuum limit)" if not getattr(ev, "discrete", True)
+                    else ev.kind)
             if any(at(ev, stop) for stop in stops):
                 name += ", end of trace"
         lab = name if (first and name not in seen) else None

@@ -88,7 +88,7 @@ def test_branch_legend_explains_styles_resolution_and_discrete_events(branch):
     assert {"bifurcation", "crease"} <= set(entries)
     ell = "ellipticity (discrete, N = 8)"             # the 8-mode problem's own event
     assert ell in entries and entries[ell].get_markerfacecolor() == "white"   # open marker
-    end = "ellipticity, end of trace"                   # the continuum end of the branch
+    end = "ellipticity (continuum limit), end of trace"   # the continuum end of the branch
     assert end in entries and entries[end].get_markerfacecolor() == "k"
     assert entries["crease"].get_markerfacecolor() == "k"
     title = ax.get_title(loc="left")
@@ -106,7 +106,8 @@ def test_branch_continuum_events_and_the_discrete_flag(branch):
     assert kinds == {True, False}
     fig, ax = plot_branch(branch, continuum=cont)
     entries = _legend_entries(ax)
-    assert "ellipticity, end of trace" in entries and "ellipticity (discrete, N = 8)" in entries
+    assert "ellipticity (continuum limit), end of trace" in entries
+    assert "ellipticity (discrete, N = 8)" in entries
     assert "crease (discrete, N = 8)" not in entries     # the crease converges spectrally
     assert entries["ellipticity (continuum)"].get_markeredgecolor() == "red"
     (line,) = [ln for ln in ax.get_lines() if ln.get_gid() == "continuum:ellipticity"]
