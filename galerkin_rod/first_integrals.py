@@ -45,6 +45,11 @@ from .params import Params, check_scalar
 __all__ = ["Orbit", "FirstIntegralRod", "FirstIntegralError"]
 
 _TWO_PI = 2.0 * math.pi
+#: Partials evaluated together (one monomial table): eq. (M) and its q-derivative, and on
+#: the orbit w, w_p and the Legendre matrix (w_pp, w_pq, w_qq).
+_Q_PARTIALS = ((2,), (2, 2))
+_ORBIT_PARTIALS = ((), (1,), (1, 1), (1, 2), (2, 2))
+_TURNING_PARTIALS = ((), (0,), (0, 0), (0, 2), (2, 2))
 
 
 class FirstIntegralError(RuntimeError):
@@ -131,14 +136,19 @@ class FirstIntegralRod:
 
     # -- pointwise pieces ------------------------------------------------------
     def _q_of(self, mu, p, M, sigma, q=None):
-        """theta' from eq. (M): solve d_3 w(mu, p, q) = M by Newton in q."""
+        """theta' from eq. (M): solve d_3 w(mu, p, q) = M by Newton in q.
+
+        The truncated density (wtot) is quadratic in theta', so ``d_3 w`` is
+        affine in it and one Newton step from any start is the solution (to
+        rounding); the exact surface iterates.
+        """
         w = self.w
         q = np.zeros(np.broadcast(mu, p).shape) if q is None else q
         for _ in range(50):
-            r = w.partial(mu, p, q, sigma, (2,)) - M
-            dq = r / w.partial(mu, p, q, sigma, (2, 2))
+            wq, wqq = w.partials(mu, p, q, sigma, _Q_PARTIALS)
+            dq = (wq - M) / wqq
             q = q - dq
-            if np.all(np.abs(dq) <= 1e-15 * (1.0 + np.abs(q))):
+            if self.surface == "truncated" or np.all(np.abs(dq) <= 1e-15 * (1.0 + np.abs(q))):
                 break
         return q
 
@@ -181,10 +191,9 @@ class FirstIntegralRod:
         for it in range(60):
             p = v * s
             q = self._q_of(mu, p, M, sigma, q)
-            F = (self._H(mu, p, q, M, sigma) - C) / (s * s)
-            L = w.legendre(mu, p, q, sigma)
-            det = L[0, 0] * L[1, 1] - L[0, 1] ** 2
-            dF = -v * det / L[1, 1]
+            w0, wp, pp, pq, qq = w.partials(mu, p, q, sigma, _ORBIT_PARTIALS)   # one table
+            F = (w0 - p * wp - M * q - C) / (s * s)              # eq. (C): H - C
+            dF = -v * (pp * qq - pq * pq) / qq                   # dC/dp = -p det L / w_qq
             if np.any(~np.isfinite(dF)) or np.any(dF == 0):
                 break
             dv = F / dF
@@ -280,7 +289,7 @@ class FirstIntegralRod:
 
     # -- equilibria --------------------------------------------------------------
     def _turning_q_and_partials(self, m, M, sigma):
-        """At a turning point ``(m, p = 0)``: q from eq. (M) and ``w_mu``, ``d w_mu / dm``.
+        """At a turning point ``(m, p = 0)``: q from eq. (M), ``C``, ``w_mu`` and ``d w_mu / dm``.
 
         Along ``p = 0`` with ``q = q(m)`` from eq. (M), ``dC/dm = w_mu`` (the
         ``q`` terms cancel because ``w_q = M``) and ``d w_mu/dm = w_mumu -
@@ -288,8 +297,8 @@ class FirstIntegralRod:
         """
         w = self.w
         q = self._q_of(m, 0.0, M, sigma)
-        d1, d11, d13, d33 = w.partials(m, 0.0, q, sigma, ((0,), (0, 0), (0, 2), (2, 2)))
-        return q, float(d1), float(d11 - d13 * d13 / d33)
+        w0, d1, d11, d13, d33 = w.partials(m, 0.0, q, sigma, _TURNING_PARTIALS)
+        return q, float(w0 - M * q), float(d1), float(d11 - d13 * d13 / d33)
 
     def _newton_1d(self, f_df, x0, lo, hi):
         """Safeguarded Newton for a root in the bracket ``[lo, hi]`` (None if it leaves it)."""
@@ -314,7 +323,7 @@ class FirstIntegralRod:
         """
         lo_lim = 1.0 + 0.5 * (near - 1.0)
         start = self._center_last if self._center_last is not None else near
-        x = self._newton_1d(lambda m: self._turning_q_and_partials(m, M, sigma)[1:], start,
+        x = self._newton_1d(lambda m: self._turning_q_and_partials(m, M, sigma)[2:], start,
                             lo_lim, 2.0 * near + 1.0)
         if x is not None:
             self._center_last = x
@@ -342,8 +351,8 @@ class FirstIntegralRod:
         C = self.turning_value(mu_min, M, sigma)
 
         def f_df(m):
-            q, d1, _ = self._turning_q_and_partials(m, M, sigma)
-            return float(self._H(m, 0.0, q, M, sigma) - C), d1
+            _, c, d1, _ = self._turning_q_and_partials(m, M, sigma)
+            return c - C, d1
 
         start = self._partner_last if (self._partner_last or 0.0) > mc else 2.0 * mc - mu_min
         x = self._newton_1d(f_df, start, mc + 1e-12 * mc, math.inf)
