@@ -132,6 +132,7 @@ class FirstIntegralRod:
         self._delta_last = None
         self._center_last = None
         self._partner_last = None
+        self._v_good = None
         self._jacobian_last = None
 
     # -- pointwise pieces ------------------------------------------------------
@@ -148,7 +149,7 @@ class FirstIntegralRod:
             wq, wqq = w.partials(mu, p, q, sigma, _Q_PARTIALS)
             dq = (wq - M) / wqq
             q = q - dq
-            if self.surface == "truncated" or np.all(np.abs(dq) <= 1e-15 * (1.0 + np.abs(q))):
+            if np.all(np.abs(dq) <= 1e-15 * (1.0 + np.abs(q))):
                 break
         return q
 
@@ -405,6 +406,11 @@ class FirstIntegralRod:
         eta = float(_check_positive_etas([eta])[0])
         z = np.array(guess, dtype=float)
         dz = np.full(3, np.inf)
+        # the pointwise Newton of orbit() follows the branch of the level set nearest to its
+        # start, v of the last evaluated orbit: start every solve from the last *accepted* one,
+        # never from an iterate of a failed solve (which may lie on a spurious branch)
+        if self._v_good is not None:
+            self._v_last, self._delta_last = self._v_good
         r, orb = self._residual(z, eta)
         # Newton with a finite-difference Jacobian, kept between iterations (and between
         # solves) by Broyden's update while it keeps the residual shrinking; a fresh
@@ -434,8 +440,17 @@ class FirstIntegralRod:
             stagnating = step < 1e-8 and step > 0.3 * prev
             small_residual = np.max(np.abs(r)) < 1e-9
             if (step < tol or (fresh and stagnating)) and small_residual:
-                self._jacobian_last = J
                 self.add_margins(orb)
+                if not orb.legendre_margin > 0:
+                    # the level set was followed across det L = 0 between nodes: not a smooth
+                    # orbit (no equilibrium of the continuum problem), whatever the residual
+                    self._jacobian_last = None
+                    raise FirstIntegralError(
+                        f"Newton on the first integrals reached an orbit at eta = {eta!r} on which "
+                        f"strong ellipticity fails (Legendre margin {orb.legendre_margin:.3g}): "
+                        "not a smooth equilibrium")
+                self._jacobian_last = J
+                self._v_good = (orb.extra["v"].copy(), 0.5 * (orb.mu_max - orb.mu_min))
                 orb.extra["iterations"] = it + 1
                 orb.extra["residual"] = r
                 orb.extra["last_step"] = step
