@@ -78,8 +78,15 @@ _TWO_PI = 2.0 * math.pi
 
 
 def _checked(eps, alpha, gamma):
-    """Validate (eps, alpha, gamma) and return float arrays/scalars."""
+    """Validate (eps, alpha, gamma) and return float arrays/scalars.
+
+    Bools are refused (``TypeError``, as by :class:`Params`): ``True`` is no
+    aspect ratio.
+    """
     if np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0:
+        for name, v in (("eps", eps), ("alpha", alpha), ("gamma", gamma)):
+            if isinstance(v, (bool, np.bool_)):
+                raise TypeError(f"{name} = {v!r} is a bool; give a real number")
         return (
             check_scalar("eps", eps, lo=0.0, lo_open=True),
             check_scalar("alpha", alpha, lo=0.0, hi=1.0),
@@ -90,6 +97,52 @@ def _checked(eps, alpha, gamma):
         check_array("alpha", alpha, lo=0.0, hi=1.0),
         check_array("gamma", gamma, lo=0.0),
     )
+
+
+#: Bounds of the scalar path in ``c = gamma / (2 eps)``: below ``2^-600`` the squares of
+#: ``h'(t)`` underflow (Python floats raise ZeroDivisionError where numpy gives a number),
+#: from ``2^200`` the asymptote takes over; both ends go through the array path.
+_C_TINY, _C_ASYM = 2.0 ** -600, 2.0 ** 200
+#: ``omega^2 / 72`` at ``omega = 2 pi`` (eq. (sigmac))
+_K_2PI = _TWO_PI * _TWO_PI / 72.0
+_sqrt, _cbrt, _hypot, _f64 = math.sqrt, math.cbrt, math.hypot, np.float64
+
+
+def _scalar(a, c, e, k):
+    """``t = mu0 - 1`` (``k is None``) or sigma(omega) with ``k = omega^2/72``, for Python floats.
+
+    ``alpha = a``, ``eps = e``, ``c = gamma / (2 eps)`` with ``2^-600 <= c < 2^200``
+    (eq. (mu0), eq. (sigmac)).  The scalar twin in arithmetic of the array
+    kernel (:func:`_mu0_unchecked` and the epilogue of
+    :func:`_sigma_c_unchecked`): the same guess, the same Laguerre and
+    Halley steps on the same quartic ``h(t)``, the same sigma formula, but
+    all in float64 with the ``math`` module and no numpy object, so that a
+    scalar call costs about 1 us instead of 8 us.  The array kernel takes
+    its first two steps in float32 (twice the SIMD width), so a scalar and
+    the same array element may differ by a few ulps; both are within 4 ulps
+    of the 40-digit mpmath root (``tests/test_mu0_sigma_c.py``).  Guess:
+    relative error <= 3.9 %; after Laguerre <= 2.3e-6; after Halley about
+    one ulp.  One function for both results (a second call would cost 5 %).
+    """
+    q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
+    beta = a * 1.5 / c                                               # guess
+    s = _cbrt(c)
+    t = 1.0 / _hypot((s + 2.33189008) / ((s + 1.78030269) * s), _sqrt((beta + 1.0) * beta) + beta)
+    P = t + q3; D = t + P; P = P * t + q2                            # Laguerre (n = 4)
+    E = D + t; D = D * t + P; P = P * t + q1
+    E = E * t + D; D = D * t + P; P = P * t - c
+    W = D * 3.0
+    t -= P * 4.0 / (_sqrt(W * W - E * P * 24.0) + D)
+    P = t + q3; D = t + P; P = P * t + q2                            # Halley
+    E = D + t; D = D * t + P; P = P * t + q1
+    E = E * t + D; D = D * t + P; P = P * t - c
+    t -= P * D / (D * D - E * P)
+    if k is None:
+        return t
+    m = t + 1.0                                                      # eq. (sigmac)
+    cm = c * m
+    y = ((((cm * 6.0 + a) * e) * e * k) * m + a) * m * m * m + (((t + 8.0 / 3.0) * t + 2.0) * t) * t
+    return _sqrt(y) / cm
 
 
 def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
@@ -103,8 +156,7 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
     conditioned in ``t`` for all (b, c) -- in ``mu`` it is not: for
     ``alpha = 0`` and small ``c`` the quartic has a near triple root at 1.
 
-    Method (the same sequence of IEEE operations for scalars and arrays, so
-    both give identical bits):
+    Method (arrays; scalars run the same steps in float64, :func:`_scalar`):
 
     1. float32 guess ``t0 = (t_lin^-2 + t_cub^-2)^(-1/2)``, a blend of the exact
        root of the linear regime ``b t (2 + t) = c`` and a rational fit
@@ -120,11 +172,16 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
     is used; ``c = 0`` gives ``mu0 = 1`` exactly and ``c >= 2^200`` the
     asymptote ``mu0 = s + (2 - b)/3`` (relative error ``< s^-2``).
 
+    Scalars (Python or numpy) with ``2^-600 <= c < 2^200`` take
+    :func:`_scalar` (Python floats, no array machinery: about 0.7 us); a
+    scalar and an array element then agree to within a few ulps, not
+    bitwise (both are within 4 ulps of the mpmath root).  Other scalars run
+    as one-element arrays.
+
     ``_epilogue`` (internal, for :func:`_sigma_c_unchecked`) receives ``t``
     instead of ``mu0 = 1 + t`` (t carries the digits that ``1 + t`` rounds
     away); see there for its signature.  ``_k32`` is not an argument: it binds
-    the float32 constants once, at definition (they cost ~2 us per scalar call
-    otherwise).
+    the float32 constants once, at definition.
     """
     f32 = np.float32
     ONE, THREE, FOUR, TF, THIRD, KA, KAP = _k32
@@ -132,67 +189,42 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
     KA64, KAP64 = float(KA), float(KAP)
 
     def halley(T, q3, q2, q1, c):
-        """One Halley step on h = (((T + q3) T + q2) T + q1) T - c (scalars)."""
+        """One Halley step on h = (((T + q3) T + q2) T + q1) T - c (arrays)."""
         P = T + q3; D = T + P; P = P * T + q2
         E = D + T; D = D * T + P; P = P * T + q1
         E = E * T + D; D = D * T + P; P = P * T - c
         return T - P * D / (D * D - E * P)
 
     def slow(a, c, e, g):
-        """Float64 t where c is outside the float32 range (scalars, or arrays).
+        """Float64 t of the array elements whose c is outside the float32 range.
 
         Same steps as the fast path in float64, plus a second Halley step; the
-        asymptote for c >= 2^200 and t = 0 for c = 0.  Identical IEEE
-        operations for scalars and arrays (np.cbrt for both).
+        asymptote for c >= 2^200 and t = 0 for c = 0.
         """
-        arr = isinstance(c, np.ndarray)
-        if not arr and c == 0.0:
-            return 0.0
         s = np.cbrt(0.5 * g) / np.cbrt(e)
         t_asym = s - (1.0 + a * 1.5) / 3.0
-        if not arr and c >= C_ASYM:
-            return float(t_asym)
-        sqrt = np.sqrt if arr else math.sqrt
         q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
         beta = q2 / c * (1.0 / 3.0)
-        iL = sqrt((beta + 1.0) * beta) + beta
-        s = np.cbrt(c) if arr else float(np.cbrt(c))
+        iL = np.sqrt((beta + 1.0) * beta) + beta
+        s = np.cbrt(c)
         iK = (s + KAP64) / ((s + KA64) * s)
-        t = 1.0 / sqrt(iK * iK + iL * iL)
+        t = 1.0 / np.sqrt(iK * iK + iL * iL)
         P = t + q3; D = t + P; P = P * t + q2
         E = D + t; D = D * t + P; P = P * t + q1
         E = E * t + D; D = D * t + P; P = P * t - c
         W = D * 3.0
-        t = t - P * 4.0 / (sqrt(W * W - E * P * 24.0) + D)
+        t = t - P * 4.0 / (np.sqrt(W * W - E * P * 24.0) + D)
         t = halley(halley(t, q3, q2, q1, c), q3, q2, q1, c)
-        if arr:
-            return np.where(c == 0.0, 0.0, np.where(c >= C_ASYM, t_asym, t))
-        return t
+        return np.where(c == 0.0, 0.0, np.where(c >= C_ASYM, t_asym, t))
 
     if (type(eps) is float and type(alpha) is float and type(gamma) is float) or (
             np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0):
         e, a, g = float(eps), float(alpha), float(gamma)
         c = g / (e * 2.0)
-        c32 = f32(c) if c < 2.0 ** 51 else f32(math.inf)     # no overflow warning
-        if C_LO <= c32 <= C_HI:
-            q3 = a * 1.5 + 2.0; q2 = a * 4.5; q1 = a * 3.0 - c
-            p3, p2, p1 = f32(q3), f32(q2), f32(q1)
-            beta = p2 / c32 * THIRD                                  # step 1
-            iL = np.sqrt((beta + ONE) * beta) + beta
-            s = np.cbrt(c32)
-            iK = (s + KAP) / ((s + KA) * s)
-            t = ONE / np.sqrt(iK * iK + iL * iL)
-            P = t + p3; D = t + P; P = P * t + p2                    # step 2
-            E = D + t; D = D * t + P; P = P * t + p1
-            E = E * t + D; D = D * t + P; P = P * t - c32
-            W = D * THREE
-            t = t - P * FOUR / (np.sqrt(W * W - E * P * TF) + D)
-            t = halley(float(t), q3, q2, q1, c)                      # step 3
-        else:
-            t = slow(a, c, e, g)
-        if _epilogue is not None:
-            return _epilogue(t, c, e, a, g, None, None, None, 0, 1)
-        return np.float64(t + 1.0)
+        if _epilogue is not None or not _C_TINY <= c < _C_ASYM:
+            # c = 0, underflow, asymptote (and sigma: its scalars come here only then)
+            return _mu0_unchecked(np.array([e]), a, g, _epilogue=_epilogue)[0]
+        return _f64(_scalar(a, c, e, None) + 1.0)
 
     e, a, g = (x.ravel() for x in np.broadcast_arrays(
         np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float)))
@@ -275,6 +307,11 @@ def mu0(eps, alpha, gamma):
     >>> round(float(mu0(0.1, 0.2, 5.0)), 6)
     3.560308
     """
+    if (type(eps) is float and type(alpha) is float and type(gamma) is float   # fast path
+            and eps > 0.0 and 0.0 <= alpha <= 1.0):
+        c = gamma / (eps * 2.0)     # NaN, inf, gamma < 0: outside the range, validated below
+        if _C_TINY <= c < _C_ASYM:
+            return _f64(_scalar(alpha, c, eps, None) + 1.0)
     return _mu0_unchecked(*_checked(eps, alpha, gamma))
 
 
@@ -329,8 +366,8 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
         N = alpha m^3 + t^2 (2 + 8 t/3 + t^2) + (omega eps)^2/72 (alpha + 6 c m) m^4.
 
     ``t`` comes from :func:`_mu0_unchecked` (its chunks, so everything stays
-    in cache), the formula is evaluated in the same order for scalars and
-    arrays; ``gamma = 0`` gives ``inf``; for ``c >= 2^200`` a rescaled form of
+    in cache), the formula is evaluated in the same order for scalars
+    (:func:`_scalar`) and arrays; ``gamma = 0`` gives ``inf``; for ``c >= 2^200`` a rescaled form of
     ``N / (c m)^2`` avoids overflow.  ``omega`` broadcasts with the parameters.
     """
     C_ASYM = 2.0 ** 200
@@ -349,16 +386,6 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
 
     def epilogue(t, c, e, a, g, out, work, bad, i, j):
         k = e72 if type(e72) is float else e72[i:j]
-        if out is None:                                        # scalar (same order)
-            if c == 0.0:
-                return np.float64(math.inf)
-            if c >= C_ASYM:
-                return np.float64(asym(t, a, e, g, k))
-            m = t + 1.0
-            cm = c * m
-            y = ((((cm * 6.0 + a) * e) * e * k) * m + a) * m * m * m \
-                + (((t + 8.0 / 3.0) * t + 2.0) * t) * t
-            return np.float64(math.sqrt(y) / cm)
         M, CM, Y, S = work[:4]
         np.add(t, 1.0, M); np.multiply(c, M, CM)
         np.multiply(CM, 6.0, Y); np.add(Y, a, Y)
@@ -379,6 +406,11 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
     if type(omega) is float or np.ndim(omega) == 0:
         w = float(omega)
         e72 = w * w / 72.0
+        if np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0:
+            e, a, g = float(eps), float(alpha), float(gamma)
+            c = g / (e * 2.0)
+            if _C_TINY <= c < _C_ASYM:
+                return _f64(_scalar(a, c, e, e72))
         return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
     eps, alpha, gamma, omega = np.broadcast_arrays(
         np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float),
@@ -417,6 +449,11 @@ def sigma_c(eps, alpha=None, gamma=None):
     >>> round(float(sigma_c(CANONICAL)), 4)
     0.2707
     """
+    if (type(eps) is float and type(alpha) is float and type(gamma) is float   # fast path
+            and eps > 0.0 and 0.0 <= alpha <= 1.0):
+        c = gamma / (eps * 2.0)     # NaN, inf, gamma < 0: outside the range, validated below
+        if _C_TINY <= c < _C_ASYM:
+            return _f64(_scalar(alpha, c, eps, _K_2PI))
     if isinstance(eps, Params):
         if alpha is not None or gamma is not None:
             raise TypeError("sigma_c(params) takes no alpha or gamma: they are in the Params")

@@ -193,8 +193,23 @@ def broadcast_case(draw):
     return out
 
 
+#: Scalars (``analytic._scalar``: float64, ``math`` module) and arrays (the chunked kernel,
+#: whose first two steps run in float32) take different roundings to the same root: they
+#: agree to within this many ulps, not bitwise; each is within ULPS of the mpmath root.
+SCALAR_ARRAY_ULPS = 4
+
+
+def assert_close_ulps(got, want, n=SCALAR_ARRAY_ULPS):
+    got, want = np.asarray(got, float), np.asarray(want, float)
+    same = (got == want) | (np.isnan(got) & np.isnan(want))
+    finite = np.isfinite(want) & np.isfinite(got)
+    tol = n * np.spacing(np.abs(np.where(finite, want, 0.0)))
+    diff = np.abs(np.where(finite, got, 0.0) - np.where(finite, want, 0.0))
+    assert np.all(same | (finite & (diff <= tol))), (got, want)
+
+
 @given(broadcast_case())
-def test_broadcasting_gives_the_scalar_numbers_exactly(case):
+def test_broadcasting_gives_the_scalar_numbers_to_a_few_ulps(case):
     eps, alpha, gamma = case
     shape = np.broadcast_shapes(eps.shape, alpha.shape, gamma.shape)
     E, A, G = np.broadcast_arrays(eps, alpha, gamma)
@@ -203,10 +218,41 @@ def test_broadcasting_gives_the_scalar_numbers_exactly(case):
         assert got.shape == shape
         want = np.array([f(float(x), float(y), float(z)) for x, y, z in
                          zip(E.ravel(), A.ravel(), G.ravel())]).reshape(shape)
-        assert np.array_equal(got, want)
+        assert_close_ulps(got, want)
 
 
-def test_long_arrays_give_the_scalar_numbers_exactly():
+def mu0_mpmath(eps, alpha, gamma):
+    """The root of eq. (mu0) as printed (in mu) by bisection at 60 digits (mpmath), as a float.
+
+    Bisection, not findroot: for alpha = 0 and small gamma the root is a near triple
+    root at mu = 1, where secant-type solvers stop short of the tolerance.
+    """
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(60):
+        e, a, g = (mpmath.mpf(float(x)) for x in (eps, alpha, gamma))
+        if g == 0:
+            return 1.0
+        f = lambda m: m**4 - g / (2 * e) * m - (4 - 3 * a) / 2 * m * (m * m - 1) - 1
+        lo, hi = mpmath.mpf(1), mpmath.mpf(2)
+        while f(hi) <= 0:
+            lo, hi = hi, 2 * hi
+        for _ in range(210):
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if f(mid) > 0 else (mid, hi)
+        return float((lo + hi) / 2)
+
+
+@given(EPS_ALL, ALPHA_ALL, GAMMA_ALL)
+def test_scalar_and_array_paths_are_both_within_4_ulps_of_mpmath(eps, alpha, gamma):
+    """Why scalar and array results may differ in their last bits, and that neither is wrong."""
+    ref = mu0_mpmath(eps, alpha, gamma)
+    scalar, array = mu0(eps, alpha, gamma), mu0(np.array([eps]), alpha, gamma)[0]
+    assert_ulps(scalar, ref)
+    assert_ulps(array, ref)
+    assert_close_ulps(sigma_c(eps, alpha, gamma), sigma_c(np.array([eps]), alpha, gamma)[0])
+
+
+def test_long_arrays_give_the_scalar_numbers_to_a_few_ulps():
     """Several chunks, with elements of every code path (fast, float64, asymptote, 0)."""
     rng = np.random.default_rng(2)
     n = 70000
@@ -220,7 +266,8 @@ def test_long_arrays_give_the_scalar_numbers_exactly():
     assert np.isfinite(m).all() and not np.isnan(s).any()
     for k in list(rng.choice(n, 300, replace=False)) + list(range(0, n, 997)) + [1009, 2018]:
         args = (float(eps[k]), float(alpha[k]), float(gamma[k]))
-        assert m[k] == mu0(*args) and s[k] == sigma_c(*args)
+        assert_close_ulps(m[k], mu0(*args))
+        assert_close_ulps(s[k], sigma_c(*args))
 
 
 @pytest.mark.parametrize("f", [mu0, sigma_c])
@@ -251,3 +298,81 @@ def test_bad_input_raises_naming_parameter_value_range(f, name, args, value, rng
 def test_not_a_number_raises():
     with pytest.raises(ValueError, match="eps"):
         mu0("thin", 0.2, 1.0)
+
+
+# ------------------------------------------------------------------ the scalar fast path
+def test_python_floats_skip_the_validation_and_the_array_machinery(monkeypatch):
+    from galerkin_rod import analytic
+
+    def no(*args, **kwargs):
+        raise AssertionError("the fast path was not taken")
+
+    monkeypatch.setattr(analytic, "_checked", no)
+    monkeypatch.setattr(analytic, "_mu0_unchecked", no)
+    assert analytic.sigma_c(0.1, 0.2, 5.0) == pytest.approx(0.2707, abs=5e-5)
+    assert analytic.mu0(0.1, 0.2, 5.0) == pytest.approx(3.560308, abs=1e-6)
+    with pytest.raises(AssertionError):                 # other scalar types are validated
+        analytic.sigma_c(np.float64(0.1), 0.2, 5.0)
+
+
+@given(EPS_ALL, ALPHA_ALL, GAMMA_ALL)
+def test_fast_path_equals_numpy_scalars_ints_and_params(eps, alpha, gamma):
+    """Every scalar route (Python floats, numpy scalars, 0-d arrays) gives the same bits."""
+    for f in (mu0, sigma_c):
+        fast = f(eps, alpha, gamma)
+        assert type(fast) is np.float64
+        for args in ((np.float64(eps), np.float64(alpha), np.float64(gamma)),
+                     (np.array(eps), alpha, gamma), (eps, np.float32(alpha), gamma)
+                     if float(np.float32(alpha)) == alpha else (eps, alpha, gamma)):
+            other = f(*args)
+            assert other == fast or (math.isnan(other) and math.isnan(fast))
+    assert sigma_c(0.1, 0, 5) == sigma_c(0.1, 0.0, 5.0)
+
+
+def test_sigma_c_of_params_is_the_scalar_value():
+    from galerkin_rod import CANONICAL, Params
+    assert sigma_c(CANONICAL) == sigma_c(*CANONICAL.as_tuple())
+    p = Params(0.05, 1.0, 0.3)
+    assert sigma_c(p) == sigma_c(0.05, 1.0, 0.3)
+
+
+@pytest.mark.parametrize("args", [(0.0, 0.2, 1.0), (-1e-300, 0.2, 1.0), (math.inf, 0.2, 1.0),
+                                  (math.nan, 0.2, 1.0), (0.1, -1e-300, 1.0),
+                                  (0.1, 1.0000000001, 1.0), (0.1, math.nan, 1.0),
+                                  (0.1, 0.2, -1e-300), (0.1, 0.2, math.inf),
+                                  (0.1, 0.2, math.nan), (-0.1, 0.2, -1.0), (5e-324, 1.0, 0.0),
+                                  (1e300, 0.0, 5e-324), (1e-300, 0.5, 1e300), (0.1, 1.0, 1e-12)])
+def test_fast_path_accepts_exactly_what_the_validation_accepts(args):
+    """Boundary values: Python floats (fast path) and numpy scalars (validated path) agree on
+    acceptance and on the value."""
+    for f in (mu0, sigma_c):
+        try:
+            want = f(*(np.float64(x) for x in args))
+        except ValueError as exc:
+            with pytest.raises(ValueError, match=str(exc).split(" = ")[0]):
+                f(*args)
+        else:
+            got = f(*args)
+            assert got == want or (math.isnan(got) and math.isnan(want))
+
+
+@pytest.mark.parametrize("c", [2.0 ** -601, 2.0 ** -600, 2.0 ** -599, 2.0 ** 199, 2.0 ** 200])
+@pytest.mark.parametrize("alpha", [0.0, 0.5])
+def test_hand_over_between_scalar_and_array_paths(c, alpha):
+    """Around the bounds of the scalar path (c = 2^-600, 2^200) results stay accurate."""
+    eps = 0.5
+    assert_ulps(mu0(eps, alpha, 2 * eps * c), mu0_longdouble(eps, alpha, 2 * eps * c))
+    assert math.isfinite(sigma_c(eps, alpha, 2 * eps * c))
+
+
+@pytest.mark.parametrize("f", [mu0, sigma_c])
+@pytest.mark.parametrize("pos", [0, 1, 2])
+def test_bools_are_refused(f, pos):
+    args = [0.1, 0.2, 5.0]
+    args[pos] = True
+    name = ("eps", "alpha", "gamma")[pos]
+    with pytest.raises(TypeError, match=f"{name} = True is a bool"):
+        f(*args)
+    args[pos] = np.bool_(False)
+    with pytest.raises(TypeError, match=f"{name} = (np.)?False_? is a bool"):
+        f(*args)
