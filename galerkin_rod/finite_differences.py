@@ -43,8 +43,10 @@ bordered *dense* systems with ``numpy.linalg.solve`` and take dense
 returns a dense array (O(n^3) to factor or diagonalise: seconds for a few
 thousand unknowns).  The banded form
 (:meth:`FiniteDifferenceRod.hessian_banded`) drives the O(n) fast paths of
-this module: the large-grid pencil, the discrete Lyapunov-Schmidt reduction
-and :meth:`FiniteDifferenceRod.equilibria` (bordered Newton by block
+this module: the large-grid pencil, the Lyapunov-Schmidt reduction
+(:func:`galerkin_rod.reduction.lyapunov_schmidt` takes the sparse form,
+:meth:`FiniteDifferenceRod.hessian_sparse`) and
+:meth:`FiniteDifferenceRod.equilibria` (bordered Newton by block
 elimination with banded LU).
 """
 from __future__ import annotations
@@ -65,7 +67,7 @@ from .energy import EnergyDensity
 from .equilibrium import march_equilibria
 from .galerkin import RodFields, straight_state
 from .params import Params, check_array, check_scalar, check_vector
-from .pitchfork import Pitchfork
+from .reduction import lyapunov_schmidt
 
 __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order",
            "DENSE_PENCIL_MAX", "BANDS"]
@@ -407,63 +409,26 @@ class FiniteDifferenceRod:
 
     @single_threaded_blas
     def pitchfork(self):
-        """Discrete Lyapunov-Schmidt reduction of ``E_h`` at its own sigma_c (section 4).
+        """Lyapunov-Schmidt reduction of ``E_h`` at its own sigma_c (section 4).
 
-        Same steps as :func:`galerkin_rod.reduction.modal_pitchfork`, on the
-        grid: ``f_eta_beta = d^2E_sigma[u_c, u_c]`` (eq. (fab)), ``u~_etaeta``
-        from eq. (vaa) (orthogonal to ``u_c`` in ``<., .>_h``), ``d3``, ``d4``
-        (eq. (d4E)) and ``beta2 = -(d4 + 3 d3) / (3 f_eta_beta)`` (eq. (bpp)),
-        with ``u_c`` the discrete null vector at amplitude 1.  ``beta2`` is
-        that of the discrete branch, ``beta''(0) + O(h^2)``.  The singular
-        bordered system of eq. (vaa) is solved in O(n): ``H u = -r_perp`` with
-        the row and column of the largest entry of ``u_c`` deleted (regular
-        for a simple null vector), then projected orthogonally to ``u_c``.
+        :func:`galerkin_rod.reduction.lyapunov_schmidt` on the grid (sparse
+        Hessians, one sparse LU of the bordered eq. (vaa), O(n)): ``beta2``,
+        ``Psi``, ``Upsilon`` are those of the discrete branch, the continuum
+        values ``+ O(h^2)`` (``tests/test_finite_differences.py``), with
+        ``u_c`` the discrete null vector at amplitude 1.
 
         Returns
         -------
         Pitchfork
             ``source = "finite differences (discrete Lyapunov-Schmidt)"``;
-            ``Psi``, ``Upsilon`` are NaN (they are Fourier coefficients of the
-            continuum correction); ``details`` holds ``n_cells``, ``u_c``,
-            ``u_tilde`` and the solve residual.
+            ``details`` as there (``n_cells``, ``u_c``, ``u_tilde``, residuals).
 
         Raises
         ------
         ValueError
             If ``f_eta_beta = 0`` (no transversal crossing).
         """
-        sc, c = self.sigma_c(), self.critical_vector()
-        zero = np.zeros(self.size)
-        f = float(c @ (self.hessian_sparse(zero, 0.0, sigma_part=True) @ c))
-        if f == 0.0:
-            raise ValueError("f_eta_beta = d^2E_sigma[u_c, u_c] = 0: the crossing at sigma_c is "
-                             "not transversal, eq. (fab) fails")
-        r = self.d3(zero, sc, c, c)
-        u, res = self._singular_solve(sc, c, r)
-        d3, d4 = float(r @ u), self.d4(zero, sc, c, c, c, c)
-        beta2 = -(d4 + 3.0 * d3) / (3.0 * f)
-        nan = np.full(2, np.nan)
-        return Pitchfork(beta2=float(beta2), Psi=nan, Upsilon=np.full(3, np.nan), sigma_c=sc,
-                         kappa=self.kappa(), f_eta_beta=f, d3=d3, d4=d4, d3_ccc=float(r @ c),
-                         source="finite differences (discrete Lyapunov-Schmidt)",
-                         details={"n_cells": self.n_cells, "surface": self.surface, "mu0": self.mu0,
-                                  "u_c": c, "u_tilde": u, "bordered_residual": res})
-
-    def _singular_solve(self, sigma, c, r):
-        """``u`` with ``H(0, sigma) u = -(r - (c.r / c.c) c)`` and ``c . u = 0`` (eq. (vaa))."""
-        zero = np.zeros(self.size)
-        rp = r - (c @ r) / (c @ c) * c
-        rows, cols, vals = self._entries(*self._blocks(zero, sigma, False))
-        k = int(np.argmax(np.abs(c)))
-        keep = (rows != k) & (cols != k)
-        rr, cc = rows[keep], cols[keep]
-        ab = _band(rr - (rr > k), cc - (cc > k), vals[keep], self.size - 1)
-        sol = scipy.linalg.solve_banded((BANDS, BANDS), ab, -np.delete(rp, k))
-        u = np.insert(sol, k, 0.0)
-        u -= (c @ u) / (c @ c) * c
-        H = scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(self.size, self.size))
-        res = float(np.linalg.norm(H @ u + rp) / max(np.linalg.norm(rp), np.finfo(float).tiny))
-        return u, res
+        return lyapunov_schmidt(self, "finite differences (discrete Lyapunov-Schmidt)")
 
     # -- fields and events -------------------------------------------------------------
     def fields(self, a, x=None):

@@ -6,7 +6,8 @@ straight-state pencil (eq. (sigmac) with omega_h = (2/h) tan(pi h), derived
 by hand in the module doc, evaluated by ``analytic.sigma_of_omega``) and the
 continuum sigma_c of eq. (sigmac); the corrected closed-form beta2 of
 section 4; a least-squares fit of sigma(eta) on small-eta equilibria; the
-dense bordered solve of ``reduction.second_order_correction``; the reference
+a dense bordered solve of eq. (vaa) built in the test; the modal (Galerkin)
+reduction for Psi and Upsilon; the reference
 branch values (Galerkin N=128 and first integrals, agreeing to ~1e-11) and
 the continuum crease location; convergence orders observed between grids.
 """
@@ -23,7 +24,7 @@ from galerkin_rod.equilibrium import march_equilibria  # noqa: E402
 from galerkin_rod.finite_differences import (FiniteDifferenceRod, observed_order,
                                              richardson)
 from galerkin_rod.pitchfork import pitchfork
-from galerkin_rod.reduction import second_order_correction
+from galerkin_rod.galerkin import GalerkinRod
 from strategies import examples as _examples
 from strategies import params
 
@@ -166,13 +167,48 @@ def test_sigma_c_second_order_and_richardson():
 
 
 # ------------------------------------------------------------------ pitchfork
-def test_singular_solve_matches_the_dense_bordered_solve():
+def test_correction_matches_a_dense_bordered_solve_orthogonal_to_the_null_vector():
+    """u~ of eq. (vaa) from the sparse route against a dense bordered system built here, with
+    the discrete null vector c as border (another complement: equal up to a multiple of c)."""
     rod = FiniteDifferenceRod(CANONICAL, 24)
     pf = rod.pitchfork()
-    u_dense, r, info = second_order_correction(rod, pf.sigma_c, pf.details["u_c"])
-    assert np.abs(pf.details["u_tilde"] - u_dense).max() <= 1e-9 * np.abs(u_dense).max()
+    c, zero = pf.details["u_c"], np.zeros(rod.size)
+    H = rod.hessian(zero, pf.sigma_c)
+    r = rod.d3(zero, pf.sigma_c, c, c)
+    K = np.block([[H, c[:, None]], [c[None, :], np.zeros((1, 1))]])
+    u_dense = np.linalg.solve(K, np.concatenate([-r, [0.0]]))[:-1]
+    u = pf.details["u_tilde"]
+    u_perp = u - (c @ u) / (c @ c) * c
+    assert np.abs(u_perp - u_dense).max() <= 1e-9 * np.abs(u_dense).max()
+    assert pf.d3 == pytest.approx(float(r @ u_dense), rel=1e-10)
     assert pf.details["bordered_residual"] <= 1e-12
+    assert abs(pf.details["orthogonality"]) <= 1e-12 * np.abs(u).max()
     assert abs(pf.d3_ccc) <= 1e-10 * np.linalg.norm(r)            # eq. (b1), by symmetry
+    assert pf.details["null_residual"] <= 1e-12
+    assert pf.details["discretization"] == "FiniteDifferenceRod" and pf.details["n_cells"] == 24
+
+
+def test_psi_and_upsilon_converge_to_the_galerkin_values():
+    """Psi, Upsilon (eq. (Upsi)) of the discrete branch: second order to the modal reduction's
+    (exact for any N >= 2).  Like u_c, the discrete correction is exactly the sampled span of
+    eq. (Upsi) (constant-coefficient straight state), with grid-dependent coefficients."""
+    ref = GalerkinRod(CANONICAL, 8).pitchfork()
+    ns = (32, 64, 128)
+    hs = [1.0 / n for n in ns]
+    pfs = [FiniteDifferenceRod(CANONICAL, n).pitchfork() for n in ns]
+    coef = lambda pf: np.concatenate([pf.Upsilon, pf.Psi])
+    want = coef(ref)
+    errs = [np.abs(coef(pf) - want).max() for pf in pfs]
+    assert errs[0] / errs[1] == pytest.approx(4.0, rel=0.05)
+    assert errs[1] / errs[2] == pytest.approx(4.0, rel=0.05)
+    assert errs[2] <= 2e-3 * np.abs(want).max()
+    for k in range(5):                   # Richardson on every coefficient
+        ext = richardson([coef(pf)[k] for pf in pfs], hs)
+        assert ext == pytest.approx(want[k], abs=1e-6 * np.abs(want).max())
+    assert max(pf.details["outside_span"] for pf in pfs) <= 1e-10 * np.abs(want).max()
+    b = richardson([pf.beta2 for pf in pfs], hs)
+    assert b == pytest.approx(ref.beta2, rel=1e-6)
+    assert ref.beta2 == pytest.approx(BETA2, rel=1e-12)
 
 
 def test_discrete_beta2_converges_to_the_corrected_closed_form():
