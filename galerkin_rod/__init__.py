@@ -36,7 +36,8 @@ _LAZY = {
     **dict.fromkeys(("Pitchfork", "pitchfork"), "pitchfork"),
     **dict.fromkeys(("FourierDirichletBasis", "LegendreDirichletBasis"), "basis"),
     **dict.fromkeys(("GalerkinRod", "LargeProblemWarning"), "galerkin"),
-    "modal_pitchfork": "reduction",
+    **dict.fromkeys(("lyapunov_schmidt", "modal_pitchfork"), "reduction"),
+    "Discretization": "problem",
     **dict.fromkeys(("ContinuationSettings", "newton_equilibrium", "trace_branch"),
                     "continuation"),
     **dict.fromkeys(("Branch", "Event"), "branch"),
@@ -52,7 +53,7 @@ __all__ = ["CANONICAL", "EPS_MAX", "Params", "sigma_const_eq", *_LAZY]
 #: the submodules, reachable as attributes (``gr.series``) as after an eager import
 _SUBMODULES = ("analytic", "api", "basis", "cli", "continuation", "continuum", "energy",
                "equilibrium", "finite_differences", "first_integrals", "galerkin", "params",
-               "pitchfork", "plotting", "reduction", "resolution", "series", "shapes", "sweep")
+               "pitchfork", "plotting", "problem", "reduction", "resolution", "series", "shapes", "sweep")
 
 
 def __getattr__(name):
@@ -96,7 +97,8 @@ if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
     from .first_integrals import FirstIntegralRod
     from .galerkin import GalerkinRod, LargeProblemWarning
     from .pitchfork import Pitchfork, pitchfork
-    from .reduction import modal_pitchfork
+    from .problem import Discretization
+    from .reduction import lyapunov_schmidt, modal_pitchfork
     from .shapes import Shape, deformed_shape
     from .sweep import SweepResult, sweep
     from .api import branch, equilibria, equilibrium

@@ -1,6 +1,8 @@
 """Pseudo-arclength continuation of the bifurcated branch, with event location.
 
-The continuation depends on a *protocol*, not on a class (as in pacopy): a
+The continuation depends on a *protocol*, not on a class (as in pacopy),
+written down with docstrings as :class:`galerkin_rod.problem.Discretization`
+(batched Newton: :class:`~galerkin_rod.problem.BatchedDiscretization`): a
 discretization ``d`` of the energy ``E(a, sigma)`` with ``n = d.size``
 unknowns provides
 
@@ -1180,7 +1182,8 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, st
 
     Parameters
     ----------
-    d : discretization following the protocol of the module doc
+    d : galerkin_rod.problem.Discretization
+        A discretization following the protocol of the module doc.
     settings : ContinuationSettings, optional
     direction : {+1, -1}
         Sign of eta on the traced half-branch.

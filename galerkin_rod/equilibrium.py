@@ -1,7 +1,8 @@
 """Equilibria on the bifurcated branch at a prescribed amplitude eta.
 
-Works on any discretization of the continuation protocol
-(:mod:`galerkin_rod.continuation`) that also provides ``fields(a, x)``
+Works on any discretization of the protocol
+:class:`galerkin_rod.problem.Discretization` (:mod:`galerkin_rod.continuation`),
+which includes ``fields(a, x)``
 (returning ``mu``, ``mu_x``, ``theta``, ``theta_x`` on points ``x``), e.g.
 :class:`galerkin_rod.galerkin.GalerkinRod`.
 
@@ -195,7 +196,7 @@ def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None,
 
     Parameters
     ----------
-    d : discretization
+    d : galerkin_rod.problem.Discretization
     etas : array_like
         Non-zero amplitudes of one sign, strictly increasing in ``|eta|``.
     step : float

@@ -2,7 +2,8 @@
 
 The discrete baseline for work-precision comparisons with
 :class:`galerkin_rod.galerkin.GalerkinRod`.  It follows the same
-discretization protocol (:mod:`galerkin_rod.continuation`), so
+discretization protocol (:class:`galerkin_rod.problem.Discretization`, plus
+:class:`~galerkin_rod.problem.SparseHessian`), so
 :func:`~galerkin_rod.continuation.trace_branch` and
 :func:`~galerkin_rod.equilibrium.solve_equilibrium` run on it unchanged.
 
