@@ -77,12 +77,23 @@ def _warn_no_bifurcation(sigma_c, stacklevel=3):
 _TWO_PI = 2.0 * math.pi
 
 
+#: scalar types that :func:`_checked` converts with ``float`` directly (no bools)
+_REAL = frozenset({float, int, np.float64, np.float32, np.float16, np.longdouble, np.int64,
+                   np.int32, np.int16, np.int8, np.uint64, np.uint32, np.uint16, np.uint8})
+
+
 def _checked(eps, alpha, gamma):
     """Validate (eps, alpha, gamma) and return float arrays/scalars.
 
     Bools are refused (``TypeError``, as by :class:`Params`): ``True`` is no
     aspect ratio.
+    Real scalars of the common types (Python and numpy floats and ints) in
+    range take a short route (three ``float`` calls and the comparisons).
     """
+    if type(eps) in _REAL and type(alpha) in _REAL and type(gamma) in _REAL:
+        e, a, g = float(eps), float(alpha), float(gamma)
+        if 0.0 < e < math.inf and 0.0 <= a <= 1.0 and 0.0 <= g < math.inf:
+            return e, a, g                      # (otherwise: the messages below)
     if np.ndim(eps) == 0 and np.ndim(alpha) == 0 and np.ndim(gamma) == 0:
         for name, v in (("eps", eps), ("alpha", alpha), ("gamma", gamma)):
             if isinstance(v, (bool, np.bool_)):
@@ -370,6 +381,11 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
     (:func:`_scalar`) and arrays; ``gamma = 0`` gives ``inf``; for ``c >= 2^200`` a rescaled form of
     ``N / (c m)^2`` avoids overflow.  ``omega`` broadcasts with the parameters.
     """
+    if type(eps) is float and type(alpha) is float and type(gamma) is float and \
+            type(omega) is float:                  # scalars: no closures, no numpy
+        c = gamma / (eps * 2.0)
+        if _C_TINY <= c < _C_ASYM:
+            return _f64(_scalar(alpha, c, eps, omega * omega / 72.0))
     C_ASYM = 2.0 ** 200
 
     def asym(t, a, e, g, k):
