@@ -93,7 +93,6 @@ def branch(params, tol=None, *, n_modes=None, surface="truncated", **kwargs):
         if tol is not None:
             raise ValueError(f"tol = {tol!r} and n_modes = {n_modes!r} are exclusive: a tolerance "
                              "chooses the basis, n_modes fixes it")
-        rod = GalerkinRod(params, n_modes, surface=surface)
-        return branch_errors(rod, rod.branch(**kwargs), None)
+        return GalerkinRod(params, n_modes, surface=surface).branch(**kwargs)
     return branch_errors(None, None, DEFAULT_TOL if tol is None else tol, params=params,
                          surface=surface, branch_kwargs=kwargs)

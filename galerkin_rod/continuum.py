@@ -432,4 +432,9 @@ def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at
     if "ellipticity" not in stop_at:
         return br            # a study of the discrete problem: its own branch, as traced
     br = cut_unresolved(d, br)
-    return end_at_continuum(d, br) if br.status != "unresolved" else br
+    if br.status != "unresolved":
+        br = end_at_continuum(d, br)
+    if hasattr(d, "embed"):          # every point and the crease: their distance to the continuum
+        from .resolution import branch_errors
+        br = branch_errors(d, br, None)
+    return br

@@ -950,6 +950,23 @@ class GalerkinRod:
         """
         return self._orbit_min(a, lambda mu, p, q: self.density.legendre_margin(mu, p, q, sigma))
 
+    def embed(self, a, n_modes):
+        """The state ``a`` in the basis of ``n_modes >= self.n_modes`` modes (the modes are nested).
+
+        Zero-pads each of the four coefficient blocks (``xi`` and ``theta``,
+        sine and ``1 - cos`` modes): the same fields, exactly.
+        """
+        a = self._check_a(a)
+        N = self.n_modes
+        if int(n_modes) < N:
+            raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range [{N}, inf): "
+                             "embedding cannot drop modes")
+        out = np.zeros(8 * int(n_modes) // 2)
+        M = int(n_modes)
+        for j in range(4):
+            out[j * M:j * M + N] = a[j * N:(j + 1) * N]
+        return out
+
     def modal_tail(self, a):
         """Resolution test of a state: the largest top-quarter coefficient over the largest one.
 
@@ -1081,7 +1098,8 @@ class GalerkinRod:
             raise ValueError(f"method = {method!r} is not one of ('series', 'march')")
         if check:
             check_continuum(self, out)
-        errors = _FixedNErrors(self, [q.eta for q in out], [q.sigma for q in out])
+        errors = _FixedNErrors(self, [q.eta for q in out], [q.sigma for q in out],
+                               np.array([q.a for q in out]))
         return [q.with_error(errors) for q in out]
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),

@@ -143,37 +143,52 @@ def check_continuum(d, eqs):
 class _FixedNErrors:
     """Lazy continuum errors of one batch of fixed-N equilibria (computed on first access)."""
 
-    def __init__(self, d, etas, sigmas):
+    def __init__(self, d, etas, sigmas, A=None):
         self.d, self.etas, self.sigmas = d, np.asarray(etas, dtype=float), np.asarray(sigmas)
+        self.A = A
         self.values = None
 
     def __call__(self, eta):
         if self.values is None:
-            self.values = fixed_n_error(self.d, self.etas, self.sigmas)
+            self.values = fixed_n_error(self.d, self.etas, self.sigmas, self.A)
         return float(self.values[int(np.argmin(np.abs(self.etas - eta)))])
 
 
-def fixed_n_error(d, etas, sigmas):
+def fixed_n_error(d, etas, sigmas, A=None):
     """Continuum error bounds of sigma answers of the fixed basis ``d`` at ``etas``.
 
     :func:`estimate_error` of the pair ``(sigma_N, sigma_2N)``, i.e.
-    ``FIXED_SAFETY |sigma_N - sigma_2N| + floor``, the 2N answers from one
-    batch on a basis twice as large; ``inf`` where the larger basis has no continuum
-    state at that amplitude (Newton fails or ellipticity is lost).
+    ``FIXED_SAFETY |sigma_N - sigma_2N| + floor``, the 2N answers on a basis
+    twice as large.  With the N-mode states ``A`` (rows) and a basis that can
+    ``embed`` them (its modes are nested), the 2N answers come from one batched
+    Newton solve started from the embedded states; otherwise from the 2N
+    basis's own ``equilibria``.  ``inf`` where the larger basis has no
+    continuum state at that amplitude (Newton fails or ellipticity is lost).
     """
+    from .continuation import newton_equilibria
     from .galerkin import GalerkinRod
     etas, sigmas = np.atleast_1d(np.asarray(etas, dtype=float)), np.atleast_1d(sigmas)
     fine = GalerkinRod(d.params, 2 * d.n_modes, surface=d.surface)
-    try:
-        ref = [q.sigma for q in fine.equilibria(etas, check=True)]
-    except EquilibriumError:
-        ref = []
-        for e in etas:
-            try:
-                ref.append(fine.equilibrium(float(e), check=True).sigma)
-            except EquilibriumError:
-                ref.append(math.nan)
-    ref = np.asarray(ref, dtype=float)
+    ref = np.full(etas.size, math.nan)
+    if A is not None and hasattr(d, "embed") and etas.size:
+        A0 = np.array([d.embed(a, fine.n_modes) for a in np.atleast_2d(A)])
+        res = newton_equilibria(fine, A0, sigmas, etas)
+        ok = [t for t, r in enumerate(res) if r.converged]
+        if ok:
+            margins = fine.legendre_margins(np.array([res[t].a for t in ok]),
+                                            np.array([res[t].sigma for t in ok]))
+            for t, m in zip(ok, margins):
+                if m > 0.0:
+                    ref[t] = res[t].sigma
+    else:
+        try:
+            ref = np.array([q.sigma for q in fine.equilibria(etas, check=True)], dtype=float)
+        except EquilibriumError:
+            for t, e in enumerate(etas):
+                try:
+                    ref[t] = fine.equilibrium(float(e), check=True).sigma
+                except EquilibriumError:
+                    pass
     scale = max(getattr(d, "residual_scale", 1.0), fine.residual_scale)
     err = np.array([estimate_error((d.n_modes, fine.n_modes), (s, r), scale)
                     for s, r in zip(sigmas, ref)])
@@ -301,31 +316,48 @@ def _point_errors(rod, br):
     etas = np.array([br.eta[i] for i in order])
     keep = np.concatenate([[True], np.abs(np.diff(np.abs(etas))) > 0])   # strictly increasing
     order, etas = [i for i, k in zip(order, keep) if k], etas[keep]
-    errs[order] = fixed_n_error(rod, sign * np.abs(etas), br.sigma[order])
+    errs[order] = fixed_n_error(rod, sign * np.abs(etas), br.sigma[order], br.solutions[order])
     errs[[i for i in range(len(br)) if br.eta[i] == 0.0]] = 0.0     # the pitchfork: exact
     return errs
 
 
 def _crease_error(rod, br, fine):
-    """Distance of the crease event from the continuum's: the crease located again on ``fine``."""
-    from scipy.optimize import brentq
-    ev = [e for e in br.events if e.kind == "crease"]
+    """Distance of the crease event from the continuum's: the crease located again on ``fine``.
+
+    Secant iteration on the crease margin of ``fine``'s equilibria from the
+    event's amplitude (the crease converges spectrally, so the 2N crease is
+    within rounding of a few secant steps), each a bordered Newton solve
+    started from the last state (the event's state embedded in ``fine``
+    first, :meth:`GalerkinRod.embed`).
+    """
+    from .continuation import newton_equilibrium
+    ev = [e for e in br.events if e.kind == "crease" and e.a is not None]
     if not ev:
         return None
     ev = ev[0]
+    state = [rod.embed(ev.a, fine.n_modes), ev.sigma]
 
     def margin(eta):
-        q = fine.equilibrium(eta, check=True)
-        return fine.crease_margin(q.a)
+        res = newton_equilibrium(fine, state[0], state[1], eta)
+        if not res.converged:
+            raise EquilibriumError(f"no {fine.n_modes}-mode equilibrium at eta = {eta!r}",
+                                   res.status, res.reason, eta)
+        state[:] = [res.a, res.sigma]
+        return fine.crease_margin(res.a)
 
-    h = 1e-3 * abs(ev.eta)
     try:
-        lo, hi = ev.eta - h, ev.eta + h
-        while margin(lo) * margin(hi) > 0 and h < 0.1 * abs(ev.eta):
-            h *= 4.0
-            lo, hi = ev.eta - h, ev.eta + h
-        eta2 = brentq(margin, lo, hi, xtol=1e-13, rtol=1e-14)
-        sig2 = fine.equilibrium(eta2, check=True).sigma
+        e0, e1 = ev.eta, ev.eta + 1e-7 * max(abs(ev.eta), 1e-3)
+        m0, m1 = margin(e0), margin(e1)
+        for _ in range(20):
+            if m1 == m0:
+                break
+            e0, e1 = e1, e1 - m1 * (e1 - e0) / (m1 - m0)
+            m0, m1 = m1, margin(e1)
+            if abs(e1 - e0) <= 1e-14 * max(abs(e1), 1e-3):
+                break
+        else:
+            raise ValueError("the secant iteration on the crease margin did not converge")
+        eta2, sig2 = e1, state[1]
     except (EquilibriumError, ValueError):
         return ev, math.inf, math.inf
     scale = fine.residual_scale
@@ -351,8 +383,8 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
     for n in BRANCH_LEVELS:
         rod = GalerkinRod(params, n, surface=surface)
-        br = rod.branch(**(branch_kwargs or {}))
-        out = _with_errors(rod, br, tol)
+        br = rod.branch(**(branch_kwargs or {}))        # carries its errors already
+        out = _with_errors(rod, br, tol, errors_done=True)
         margin = out.event_values.get("ellipticity", np.ones(len(out)))
         errs = np.asarray(out.metadata["sigma_error"], dtype=float)
         deciding = (margin > SINGULAR_END_MARGIN) & np.isfinite(margin)
@@ -361,17 +393,21 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     return out
 
 
-def _with_errors(rod, br, tol):
+def _with_errors(rod, br, tol, errors_done=False):
     import dataclasses
     from .galerkin import GalerkinRod
-    errs = _point_errors(rod, br)
-    meta = dict(br.metadata, sigma_error=[float(e) for e in errs])
-    events = list(br.events)
-    fine = GalerkinRod(rod.params, 2 * rod.n_modes, surface=rod.surface)
-    got = _crease_error(rod, br, fine)
-    if got is not None:
-        ev, ee, se = got
-        events[events.index(ev)] = dataclasses.replace(ev, eta_error=ee, sigma_error=se)
+    if errors_done and "sigma_error" in br.metadata:
+        errs = np.asarray(br.metadata["sigma_error"], dtype=float)
+        meta, events = dict(br.metadata), list(br.events)
+    else:
+        errs = _point_errors(rod, br)
+        meta = dict(br.metadata, sigma_error=[float(e) for e in errs])
+        events = list(br.events)
+        fine = GalerkinRod(rod.params, 2 * rod.n_modes, surface=rod.surface)
+        got = _crease_error(rod, br, fine)
+        if got is not None:
+            ev, ee, se = got
+            events[events.index(ev)] = dataclasses.replace(ev, eta_error=ee, sigma_error=se)
     if tol is not None:
         meta["tol"] = tol
         meta["unresolved_points"] = [i for i, e in enumerate(errs) if not e <= tol]
