@@ -840,7 +840,7 @@ class GalerkinRod:
         return float(self._critical[1][self.basis.dim + self.n_modes])
 
     @single_threaded_blas
-    def spectrum(self, n=4, basis="legendre", n_basis=None):
+    def spectrum(self, n=4, basis="legendre", n_basis=None, tol=None):
         """The ``n`` smallest positive critical imbalances of the straight state.
 
         Parameters
@@ -856,6 +856,10 @@ class GalerkinRod:
             ``error_estimate`` (``converged`` if below 1e-12 relative).
         n_basis : int, optional
             Legendre functions per field.
+        tol : float, optional
+            Absolute tolerance on the critical values (Legendre basis): the
+            pencil grows by 16 functions until ``error_estimate <= tol``, up to
+            512 (then ``converged`` is False and ``reason`` says so).
 
         Returns
         -------
@@ -867,12 +871,21 @@ class GalerkinRod:
         if basis != "legendre":
             raise ValueError(f"basis = {basis!r} is not one of ('legendre', 'fourier')")
         L = _legendre_size(n) if n_basis is None else int(check_scalar("n_basis", n_basis, lo=2))
-        out = []
-        for size in (L, L + 16):
+        if tol is not None:
+            tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
+
+        def pencil(size):
             b = LegendreDirichletBasis(size)
-            out.append(pencil_spectrum(*straight_pencil(self.density, self.mu0, b), b, n))
+            return pencil_spectrum(*straight_pencil(self.density, self.mu0, b), b, n)
+
+        out = [pencil(L), pencil(L + 16)]
         err = np.abs(out[0].sigma - out[1].sigma)
-        ok = bool(np.all(err <= 1e-12 * out[1].sigma)) and out[0].family == out[1].family
+        while tol is not None and not np.all(err <= tol) and L + 32 <= 512:
+            L += 16
+            out = [out[1], pencil(L + 16)]
+            err = np.abs(out[0].sigma - out[1].sigma)
+        limit = 1e-12 * out[1].sigma if tol is None else tol
+        ok = bool(np.all(err <= limit)) and out[0].family == out[1].family
         reason = "" if ok else (f"Legendre pencil of size {L} and {L + 16} differ by "
                                 f"{err.max():.3g}; increase n_basis")
         sp = out[0]

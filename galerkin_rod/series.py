@@ -82,6 +82,28 @@ class BranchSeries:
     null_residual: float = 0.0
 
     @property
+    def sigma_coefficient_errors(self):
+        """Bounds on the distance of each ``s_k`` from its continuum value.
+
+        From the series of the basis twice as large (:func:`galerkin_rod.
+        resolution.estimate_error` of each pair of coefficients), computed on
+        first access; NaN for a model without nested modes.
+        """
+        cached = getattr(self, "_coefficient_errors", None)
+        if cached is None:
+            from .resolution import estimate_error
+            d = self.model
+            if not hasattr(d, "embed"):
+                cached = np.full(self.sigma_coefficients.size, np.nan)
+            else:
+                fine = type(d)(d.params, 2 * d.n_modes, surface=d.surface).series(self.order)
+                scale = fine.model.residual_scale
+                cached = np.array([estimate_error((d.n_modes, 2 * d.n_modes), (a, b), scale)
+                                   for a, b in zip(self.sigma_coefficients, fine.sigma_coefficients)])
+            object.__setattr__(self, "_coefficient_errors", cached)
+        return cached
+
+    @property
     def beta2(self):
         """``beta''(0) = 2 s_2`` (eq. (bpp))."""
         return 2.0 * float(self.sigma_coefficients[2])

@@ -222,3 +222,24 @@ def test_unresolved_branches_stop_and_say_where(P):
 def test_resolved_branch_to_eta_max_is_completed():
     b = GalerkinRod(Params(0.001, 0.2, 5.0), 24).branch()
     assert b.status == "completed" and b.eta[-1] == pytest.approx(1.0)
+
+
+def test_series_coefficients_carry_their_continuum_error():
+    """beta2 = 2 s_2 against the corrected closed form (an independent route), for a basis
+    that resolves it (16 modes) and one that barely does (4 modes)."""
+    from galerkin_rod.pitchfork import pitchfork
+    b2 = pitchfork(CANONICAL).beta2
+    for n in (4, 16):
+        ser = GalerkinRod(CANONICAL, n).series()
+        err = ser.sigma_coefficient_errors
+        assert abs(ser.beta2 - b2) <= 2.0 * err[2] + 1e-12
+        assert err[0] < 1e-11                  # s_0 = sigma_c: exact for any basis
+    assert GalerkinRod(CANONICAL, 4).series().sigma_coefficient_errors[6] > 1.0
+
+
+def test_spectrum_to_a_tolerance():
+    sp = GalerkinRod(CANONICAL, 8).spectrum(4, tol=1e-13)
+    assert sp.converged and np.all(sp.error_estimate <= 1e-13)
+    assert sp.sigma[0] == pytest.approx(float(gr.sigma_c(CANONICAL)), abs=1e-13)
+    with pytest.raises(ValueError, match="tol"):
+        GalerkinRod(CANONICAL, 8).spectrum(4, tol=0.0)
