@@ -343,17 +343,29 @@ class FirstIntegralRod:
         """The turning point ``mu_max > mu_min`` on the same level set of (C).
 
         Newton on ``C(m) = C(mu_min)`` (``dC/dm = w_mu`` at ``p = 0``) from the
-        last partner or the mirror image of ``mu_min``; Brent's method on an
-        expanding bracket if Newton leaves ``(centre, infinity)``.
+        last partner (accepted if ``dC/dm`` has the opposite sign to that at
+        ``mu_min``), else from the mirror image of ``mu_min`` about the orbit
+        centre; Brent's method on an expanding bracket if Newton leaves
+        ``(centre, infinity)``.
         """
-        mc = self.center(M, sigma, self.mu0)
-        if not mu_min < mc:
-            raise FirstIntegralError(f"mu_min = {mu_min!r} is not below the orbit centre {mc!r}")
-        C = self.turning_value(mu_min, M, sigma)
+        _, C, slope_min, _ = self._turning_q_and_partials(mu_min, M, sigma)
 
         def f_df(m):
             _, c, d1, _ = self._turning_q_and_partials(m, M, sigma)
             return c - C, d1
+
+        # fast path: Newton from the last partner; it is the partner if C has the opposite
+        # slope there (the two turning points lie on either side of the centre, where
+        # dC/dm = w_mu changes sign)
+        last = self._partner_last
+        if last is not None and last > mu_min:
+            x = self._newton_1d(f_df, last, mu_min, math.inf)
+            if x is not None and x > mu_min and f_df(x)[1] * slope_min < 0:
+                self._partner_last = x
+                return x
+        mc = self.center(M, sigma, self.mu0)
+        if not mu_min < mc:
+            raise FirstIntegralError(f"mu_min = {mu_min!r} is not below the orbit centre {mc!r}")
 
         start = self._partner_last if (self._partner_last or 0.0) > mc else 2.0 * mc - mu_min
         x = self._newton_1d(f_df, start, mc + 1e-12 * mc, math.inf)
