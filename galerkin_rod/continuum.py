@@ -108,10 +108,13 @@ def _fits(m, eta, sigma, windows):
     return out
 
 
-def _predict(pts, target):
-    """``(mu_min, M, sigma)`` at ``target`` by Lagrange extrapolation through the last points."""
+def _predict(pts, target, by):
+    """``(mu_min, M, sigma)`` at ``target`` by Lagrange extrapolation through the last points.
+
+    ``by`` is ``"eta"`` or ``"sigma"``: the parameter the march prescribes.
+    """
     last = pts[-3:]
-    e = [p[0] for p in last]
+    e = [p[0] if by == "eta" else p[1].sigma for p in last]
     z = [np.array([o.mu_min, o.M, o.sigma]) for _, o in last]
     g = np.zeros(3)
     for i, zi in enumerate(z):
@@ -123,42 +126,48 @@ def _predict(pts, target):
     return tuple(g)
 
 
-def _march(rod, eta0, guess, m_stop, max_solves, eta_hi=None):
+def _march(rod, eta0, guess, m_stop, max_solves, hi=None, by="eta"):
     """First-integral equilibria from eta0 towards the limit (see the module docstring).
 
-    Each target halves the distance to the limit predicted by a linear fit of
-    ``m^2`` through the last two points (the first step goes 30 % of the way to
-    ``eta_hi``, an amplitude known to lie beyond the limit, or 2 % of eta0);
-    a target where the orbit solver fails is halved towards the last point up
-    to four times.
+    The march prescribes ``by`` (``"eta"``: the amplitude; ``"sigma"``: the
+    imbalance, which passes a fold of the branch in eta).  Each target halves
+    the distance to the limit predicted by a linear fit of ``m^2`` through the
+    last two points (the first step goes 30 % of the way to ``hi``, a value of
+    the parameter known to lie beyond the limit, or 2 % of it); a target where
+    the orbit solver fails is halved towards the last point up to four times.
     """
     orb = rod.solve(eta0, guess)
     pts = [(eta0, orb)]
+    par = (lambda e, o: e) if by == "eta" else (lambda e, o: o.sigma)
     while orb.legendre_margin > m_stop and len(pts) < max_solves:
-        ep = pts[-1][0]
+        cur = par(*pts[-1])
         if len(pts) == 1:
-            target = eta0 + 0.3 * (eta_hi - eta0) if eta_hi is not None else eta0 * 1.02
+            target = cur + 0.3 * (hi - cur) if hi is not None else cur * 1.02
         else:
             (e1, o1), (e2, o2) = pts[-2], pts[-1]
+            x1, x2 = par(e1, o1), par(e2, o2)
             y1, y2 = o1.legendre_margin ** 2, o2.legendre_margin ** 2
-            est = e2 + y2 * (e2 - e1) / (y1 - y2) if y1 > y2 else e2 + 2.0 * (e2 - e1)
-            target = e2 + 0.5 * (est - e2)
+            est = x2 + y2 * (x2 - x1) / (y1 - y2) if y1 > y2 else x2 + 2.0 * (x2 - x1)
+            target = x2 + 0.5 * (est - x2)
         new = None
         for _ in range(5):
             try:
-                new = rod.solve(target, _predict(pts, target))
+                g = _predict(pts, target, by)
+                new = (rod.solve(target, g) if by == "eta"
+                       else rod.solve(None, g, sigma=target))
                 break
             except FirstIntegralError:
-                target = ep + 0.5 * (target - ep)
+                target = cur + 0.5 * (target - cur)
         if new is None or not new.legendre_margin > 0:
             break
         orb = new
-        pts.append((target, orb))
+        pts.append((target if by == "eta" else orb.eta, orb))
     return pts
 
 
 def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP, windows=WINDOWS,
-                      max_solves=30, surface="truncated", eta_hi=None, n_refined=3):
+                      max_solves=30, surface="truncated", eta_hi=None, sigma_hi=None,
+                      n_refined=3):
     """Continuum amplitude and imbalance where the smooth branch ends (loss of ellipticity).
 
     Parameters
@@ -177,8 +186,10 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
         changes the estimate by more than ``QUADRATURE_TOL``, the fitted points
         move to the finer set and the next one has 1.5 times more nodes, up to
         ``MAX_NODES``); the last change enters the error bar.
-    eta_hi : float, optional
-        An amplitude beyond the limit (e.g. the N-mode event): sets the first step.
+    eta_hi, sigma_hi : float, optional
+        Amplitude or imbalance beyond the limit (e.g. of the N-mode event): sets
+        the first step.  With ``sigma_hi`` the march prescribes sigma (which
+        passes a fold of the branch in eta), else eta.
     m_stop : float
         Legendre margin at which the march stops.
     windows : tuple of int
@@ -197,7 +208,10 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
     coarse_n, fine_n = n_nodes
     rod = FirstIntegralRod(params, surface=surface, n_nodes=coarse_n)
     g = guess(rod) if callable(guess) else guess
-    pts = _march(rod, eta0, g, m_stop, max_solves, eta_hi)
+    if sigma_hi is not None:
+        pts = _march(rod, eta0, g, m_stop, max_solves, sigma_hi, by="sigma")
+    else:
+        pts = _march(rod, eta0, g, m_stop, max_solves, eta_hi, by="eta")
     need = min(windows) + 1
     if len(pts) < need or pts[-1][1].legendre_margin > 2.0 * m_stop:
         raise FirstIntegralError(
@@ -224,7 +238,9 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
         out = []
         for e, o in points:
             try:
-                out.append((e, r.solve(e, (o.mu_min, o.M, o.sigma))))
+                out.append((e, r.solve(e, (o.mu_min, o.M, o.sigma))) if sigma_hi is None else
+                           (lambda q: (q.eta, q))(r.solve(None, (o.mu_min, o.M, o.sigma),
+                                                          sigma=o.sigma)))
             except FirstIntegralError as exc:
                 raise FirstIntegralError(f"the {n}-node quadrature failed near the ellipticity "
                                          f"limit (at eta = {e:.10g}): {exc}") from None
@@ -317,10 +333,15 @@ def end_at_continuum(d, branch):
         f = d.fields(branch.solutions[i])
         sig = float(branch.sigma[i])
         try:
+            # prescribe sigma where it is monotone from the seed to the N-mode event (it
+            # passes a fold of the branch in eta before the limit), else eta
+            ds = np.diff(branch.sigma[i:disc.index + 1].tolist() + [disc.sigma])
+            by_sigma = ds.size > 0 and (np.all(ds < 0) or np.all(ds > 0))
             lim = ellipticity_limit(d.params, abs(float(branch.eta[i])),
                                     lambda fi, f=f, sig=sig: fi.guess_from_fields(
                                         f.mu, f.mu_x, f.theta_x, sig), surface=d.surface,
-                                    eta_hi=abs(disc.eta))
+                                    eta_hi=None if by_sigma else abs(disc.eta),
+                                    sigma_hi=disc.sigma if by_sigma else None)
             break
         except FirstIntegralError as exc:
             failures.append(f"seed eta = {branch.eta[i]:.6g}: {exc}")

@@ -390,20 +390,26 @@ class FirstIntegralRod:
         r = np.array([orb.period - 1.0, orb.rotation, orb.eta - eta])
         return r, orb
 
-    def solve(self, eta, guess, tol=1e-11, max_iter=30):
-        """Equilibrium of amplitude ``eta`` by Newton on (mu_min, M, sigma).
+    def solve(self, eta, guess, tol=1e-11, max_iter=30, *, sigma=None):
+        """Equilibrium of amplitude ``eta`` (or of imbalance ``sigma``) by Newton's method.
 
-        The second turning point follows from (C); the three equations are
-        ``T = 1``, ``oint theta' dx = 0`` and ``eta(orbit) = eta``.
+        The second turning point follows from (C).  At a prescribed amplitude
+        the unknowns are ``(mu_min, M, sigma)`` and the three equations
+        ``T = 1``, ``oint theta' dx = 0`` and ``eta(orbit) = eta``; with
+        ``eta=None`` and a prescribed ``sigma`` the unknowns are ``(mu_min, M)``
+        and the equations ``T = 1``, ``oint theta' dx = 0`` (the amplitude is
+        then an output: this parametrisation passes folds of the branch in eta).
 
         Parameters
         ----------
-        eta : float
+        eta : float or None
             Target amplitude; the Z2 symmetry maps eta to -eta, and this
             solver parametrises the branch with eta > 0.
         guess : sequence of 3 floats
             ``(mu_min, M, sigma)``, e.g. from :meth:`guess_from_fields` or
-            :meth:`guess_small_amplitude`.
+            :meth:`guess_small_amplitude` (its sigma is ignored with ``sigma``).
+        sigma : float, optional
+            Prescribed imbalance instead of an amplitude.
 
         Returns
         -------
@@ -413,39 +419,56 @@ class FirstIntegralRod:
         Raises
         ------
         FirstIntegralError
-            When Newton does not converge; no unconverged orbit is returned.
+            When Newton does not converge, or reaches an orbit on which strong
+            ellipticity fails; no unconverged orbit is returned.
         """
-        eta = float(_check_positive_etas([eta])[0])
-        z = np.array(guess, dtype=float)
-        dz = np.full(3, np.inf)
+        if sigma is None:
+            eta = float(_check_positive_etas([eta])[0])
+            where = f"eta = {eta!r}"
+            z = np.array(guess, dtype=float)
+
+            def residual(y):
+                return self._residual(y, eta)
+        else:
+            if eta is not None:
+                raise ValueError(f"eta = {eta!r} and sigma = {sigma!r}: prescribe one of them")
+            sigma = check_scalar("sigma", sigma)
+            where = f"sigma = {sigma!r}"
+            z = np.array(guess, dtype=float)[:2]
+
+            def residual(y):
+                r, orb = self._residual(np.append(y, sigma), 0.0)
+                return r[:2], orb
+        k = z.size
+        dz = np.full(k, np.inf)
         # the pointwise Newton of orbit() follows the branch of the level set nearest to its
         # start, v of the last evaluated orbit: start every solve from the last *accepted* one,
         # never from an iterate of a failed solve (which may lie on a spurious branch)
         if self._v_good is not None:
             self._v_last, self._delta_last = self._v_good
-        r, orb = self._residual(z, eta)
+        r, orb = residual(z)
         # Newton with a finite-difference Jacobian, kept between iterations (and between
         # solves) by Broyden's update while it keeps the residual shrinking; a fresh
         # Jacobian is taken when it stops helping, and only a fresh one may declare the
         # noise floor of the orbit quadratures reached.
         J = self._jacobian_last
-        fresh = J is None
+        fresh = J is None or J.shape != (k, k)
         if fresh:
-            J = self._fd_jacobian(z, r, eta)
+            J = self._fd_jacobian(residual, z, r)
         prev = np.inf
         for it in range(max_iter):
             dz = np.linalg.solve(J, -r)
             z_new = z + dz
             step = float(np.max(np.abs(dz) / self._unknown_scales(z_new)))
             try:
-                r_new, orb_new = self._residual(z_new, eta)
+                r_new, orb_new = residual(z_new)
             except FirstIntegralError:
                 if fresh:
                     raise
-                J, fresh = self._fd_jacobian(z, r, eta), True
+                J, fresh = self._fd_jacobian(residual, z, r), True
                 continue
             if not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol:
-                J, fresh = self._fd_jacobian(z, r, eta), True      # stale: retry from z
+                J, fresh = self._fd_jacobian(residual, z, r), True      # stale: retry from z
                 continue
             J = J + np.outer((r_new - r) - J @ dz, dz) / float(dz @ dz)
             z, r, orb = z_new, r_new, orb_new
@@ -458,7 +481,7 @@ class FirstIntegralRod:
                     # orbit (no equilibrium of the continuum problem), whatever the residual
                     self._jacobian_last = None
                     raise FirstIntegralError(
-                        f"Newton on the first integrals reached an orbit at eta = {eta!r} on which "
+                        f"Newton on the first integrals reached an orbit at {where} on which "
                         f"strong ellipticity fails (Legendre margin {orb.legendre_margin:.3g}): "
                         "not a smooth equilibrium")
                 self._jacobian_last = J
@@ -469,28 +492,29 @@ class FirstIntegralRod:
                 return orb
             if (stagnating or step < tol) and not fresh:
                 # slow Broyden steps near the solution: a fresh Jacobian decides
-                J, fresh, prev = self._fd_jacobian(z, r, eta), True, np.inf
+                J, fresh, prev = self._fd_jacobian(residual, z, r), True, np.inf
                 continue
             fresh = False
             prev = step
-        raise FirstIntegralError(f"Newton on the first integrals did not converge at eta = {eta!r} "
+        raise FirstIntegralError(f"Newton on the first integrals did not converge at {where} "
                                  f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")
 
     def _unknown_scales(self, z):
-        """Scales of ``(mu_min, M, sigma)`` for steps and difference quotients.
+        """Scales of ``(mu_min, M[, sigma])`` for steps and difference quotients.
 
         ``mu_min`` is measured against the size of the orbit, ``mu0 - mu_min``
         (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``M`` and
         ``sigma`` against their magnitude (at least 1e-3).
         """
-        return np.array([max(abs(self.mu0 - z[0]), 1e-6 * self.mu0), max(abs(z[1]), 1e-3),
-                         max(abs(z[2]), 1e-3)])
+        out = [max(abs(self.mu0 - z[0]), 1e-6 * self.mu0)] + [max(abs(v), 1e-3) for v in z[1:]]
+        return np.array(out)
 
-    def _fd_jacobian(self, z, r, eta):
-        """Forward-difference Jacobian of :meth:`_residual` at ``z`` (residual ``r`` there)."""
-        J = np.empty((3, 3))
+    def _fd_jacobian(self, residual, z, r):
+        """Forward-difference Jacobian of ``residual`` at ``z`` (residual ``r`` there)."""
+        k = z.size
+        J = np.empty((k, k))
         scales = self._unknown_scales(z)
-        for j in range(3):
+        for j in range(k):
             # near the ellipticity limit a forward step can leave the set of smooth orbits:
             # then step backwards, then shorter
             for h in (1e-6, -1e-6, 1e-7, -1e-7):
@@ -498,7 +522,7 @@ class FirstIntegralRod:
                 zp = z.copy()
                 zp[j] += h
                 try:
-                    J[:, j] = (self._residual(zp, eta)[0] - r) / h
+                    J[:, j] = (residual(zp)[0] - r) / h
                     break
                 except FirstIntegralError:
                     if h < 0 and abs(h) < 1e-6 * scales[j]:
