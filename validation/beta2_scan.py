@@ -4,7 +4,7 @@ Scans the corrected closed form of :func:`galerkin_rod.pitchfork.beta2` (and,
 for comparison, eq. (betas) as printed) over
 
 * the box of the issue: eps in [0.02, 0.3], alpha in [0, 1], gamma in [0.3, 20];
-* a wider box: eps in [1e-3, 3], alpha in [0, 1], gamma in [1e-3, 1e4];
+* a wider box: eps in [1e-3, 1] (all that Params accepts), alpha in [0, 1], gamma in [1e-3, 1e4];
 
 refines the largest beta2 with a bounded optimiser, and writes
 
@@ -42,7 +42,7 @@ OUT = ROOT / "validation" / "results"
 BOXES = {
     "issue": dict(eps=np.linspace(0.02, 0.3, 57), alpha=np.linspace(0.0, 1.0, 51),
                   gamma=np.geomspace(0.3, 20.0, 200)),
-    "wide": dict(eps=np.geomspace(1e-3, 3.0, 100), alpha=np.linspace(0.0, 1.0, 26),
+    "wide": dict(eps=np.geomspace(1e-3, 1.0, 100), alpha=np.linspace(0.0, 1.0, 26),   # Params: eps <= 1
                  gamma=np.geomspace(1e-3, 1e4, 300)),
 }
 

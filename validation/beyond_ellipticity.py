@@ -1,7 +1,7 @@
 """What the truncated model's Galerkin branch does past the ellipticity limit (issue 4).
 
 Canonical parameters (eps, alpha, gamma) = (0.1, 0.2, 5), truncated surface.
-The continuum branch ends at eta_e = 0.1165927 (validation/events_continuum.py):
+The continuum branch ends at eta_e = 0.11659359 (validation/continuum_end.py):
 smooth orbits of the first integrals (M), (C) exist below it and not above.
 The discrete problem does not know this.  This script measures
 
@@ -47,8 +47,9 @@ from galerkin_rod.first_integrals import FirstIntegralRod  # noqa: E402
 from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
 
 P = CANONICAL
-#: continuum ellipticity limit from validation/events_continuum.py (first integrals)
-ETA_E, SIGMA_E = 0.1165927, 0.2454481
+#: continuum ellipticity limit, validation/results/continuum_end.json:
+#: cases.canonical.route_b.{eta,sigma} (level-distance extrapolation, +- 3e-9)
+ETA_E, SIGMA_E = 0.11659359, 0.24544704
 N_LIST = [12, 16, 24, 32, 48, 64, 96, 128]
 STEPS = {12: 90, 16: 90, 24: 60}        # longer traces for the spurious legs of small N
 DEFAULT_STEPS = 30
@@ -75,7 +76,7 @@ def eta_fold(b, start):
 def trace(n):
     rod = GalerkinRod(P, n)
     b = rod.branch(eta_max=0.14, stop_at=(), max_steps=STEPS.get(n, DEFAULT_STEPS))
-    ell = b.events_of("ellipticity")[0]
+    ell = [e for e in b.events_of("ellipticity") if e.discrete][0]     # the N-mode problem's event
     stab = [e for e in b.events_of("stability") if e.eta > 0 and e.index >= ell.index]
     ef, sf, i = eta_fold(b, ell.index)
     return {"n_modes": n, "status": b.status, "stop_reason": b.stop_reason, "points": len(b),
@@ -95,14 +96,15 @@ def fixed_eta():
         for eta in ETA_FIXED:
             key = f"{eta:g}"
             try:
-                eq = rod.equilibrium(eta)
+                eq = rod.equilibrium(eta, check=False)     # the discrete problem, refused or not
             except EquilibriumError as exc:
                 out[key].append({"n_modes": n, "converged": False, "status": exc.status,
                                  "reason": exc.reason, "failed_at_eta": exc.eta})
                 continue
             f = rod.fields(eq.a, X)
+            margin = rod.legendre_margin(eq.a, eq.sigma)
             row = {"n_modes": n, "converged": True, "sigma": eq.sigma, "n_negative": eq.n_negative(),
-                   "legendre_margin": rod.legendre_margin(eq.a, eq.sigma),
+                   "legendre_margin": margin, "refused_by_check": bool(not margin > 0),
                    "max_abs_theta_x": float(np.abs(f.theta_x).max())}
             if key in prev:
                 pf = prev[key]
@@ -274,7 +276,7 @@ def main():
     t0 = time.perf_counter()
     res = {"params": dict(zip(("eps", "alpha", "gamma"), P.as_tuple())),
            "continuum_limit": {"eta": ETA_E, "sigma": SIGMA_E,
-                               "source": "validation/results/events_continuum.json"},
+                               "source": "validation/results/continuum_end.json: cases.canonical.route_b"},
            "traces": [trace(n) for n in N_LIST], "fixed_eta": fixed_eta(),
            "singular_growth": singular_growth(), "collocation": collocation()}
     res["fold_convergence"] = fold_convergence(res["traces"])

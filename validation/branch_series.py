@@ -13,7 +13,7 @@ measures how far the truncated series reaches:
 * the truncated series (orders 4..40) against converged equilibria at
   eta = 0.02, 0.05, 0.08, 0.10, 0.11 for n_modes = 8 and 24, and the
   ratio estimate of the radius of convergence against the continuum
-  ellipticity limit eta_e = 0.1165925 (docs/branch.md);
+  ellipticity limit eta_e = 0.11659359 (validation/continuum_end.py);
 * series-started Newton (``rod.equilibria``, the default) against the march
   at the same amplitudes (same discrete solutions).
 
@@ -39,7 +39,7 @@ ETAS = (0.02, 0.05, 0.08, 0.10, 0.11)
 ORDERS = (4, 8, 12, 16, 20, 24, 32, 40)
 NS = (8, 24)
 BETA2_PRINTED = -2.918845          # eq. (betas) as printed, canonical case (docs/errata.md)
-ETA_ELLIPTICITY = 0.1165925        # continuum ellipticity limit (validation/events_continuum.py)
+ETA_ELLIPTICITY = 0.11659359       # continuum_end.json: cases.canonical.route_b.eta
 
 
 def richardson_s4(rod, s0, s2):
@@ -86,7 +86,7 @@ def main():
               "agree" if abs(s[4] - c24["s4_richardson"]) < 1e-3 * abs(s[4]) else "DISAGREE",
               "branch_series: cases.24.s4_richardson"),
         claim("radius of convergence of sigma(eta) vs the ellipticity limit eta_e",
-              f"AUTO stopped at eta_e = {ETA_ELLIPTICITY}",
+              f"continuum end eta_e = {ETA_ELLIPTICITY} (AUTO stops there)",
               f"{c24['radius_estimate'][max(ORDERS)]:.4f} (ratio estimate, order 40, N = 24)",
               f"{c24['radius_estimate'][max(ORDERS)] - ETA_ELLIPTICITY:+.4f}",
               "consistent: the series converges up to about the end of the smooth branch",

@@ -16,6 +16,17 @@ Continuum (n_modes -> infinity), from the first-integral route only:
   1024 nodes and its error the spread over fits and node counts (512, 1024);
   (b) the library's ``locate_ellipticity_limit`` for two brackets, reported
   for comparison (its result depends on the bracket; see docs/branch.md).
+  Both fit polynomials in eta and miss the ``delta log delta`` term of the
+  saddle passage: extrapolating from 1e-5 below the limit they were biased
+  low by about 9e-7 in eta (``validation/continuum_end.py``, which settles
+  the limit).  With the faster first-integral Newton of issue 10, (a)'s
+  "last solvable" test no longer stops at the limit: at 512-1024 nodes it
+  converges to under-resolved orbits slightly past it (margin near or below
+  zero), so (a) is no longer an existence test either.  Since issue 10
+  the reference of this script is the library's continuum end point,
+  ``GalerkinRod(P, 24).branch()``'s ``ellipticity`` event with
+  ``discrete=False`` (checked in ``continuum_end.py``); (a) and (b) are kept
+  as a record of the older values.
 
 Discrete (Galerkin, N = 12..256): the ``crease`` and ``ellipticity`` events of
 ``GalerkinRod(p, N).branch()``, each located to ``event_tol = 1e-10`` in eta
@@ -113,7 +124,18 @@ def ellipticity_by_extrapolation(n_nodes):
             "fit_spread": max(abs(v - est) for v in fits.values())}
 
 
+def library_continuum_end():
+    """The library's continuum end point (issue 10): the non-discrete ellipticity event of branch()."""
+    t = time.perf_counter()
+    b = GalerkinRod(P, 24).branch()
+    e = [e for e in b.events_of("ellipticity") if not e.discrete][0]
+    return {"eta": e.eta, "eta_error": e.eta_error, "sigma": e.sigma, "sigma_error": e.sigma_error,
+            "seconds": time.perf_counter() - t, "method": b.metadata["continuum_end"]["method"],
+            "checked_in": "validation/results/continuum_end.json"}
+
+
 def continuum_ellipticity():
+    """The older procedure (polynomial fits of m^2 in eta): biased low, kept as a record."""
     runs = [ellipticity_by_extrapolation(n) for n in FI_NODES]
     lo, hi = runs
     eta_err = hi["fit_spread"] + abs(hi["eta"] - lo["eta"]) + hi["bisection_width"]
@@ -147,7 +169,8 @@ def discrete_events():
         b = GalerkinRod(P, n).branch()
         row = {"n_modes": n, "status": b.status, "stop_reason": b.stop_reason}
         for kind in ("crease", "ellipticity"):
-            ev = b.events_of(kind)
+            # the N-mode problem's own events (the continuum end is an event with discrete=False)
+            ev = [e for e in b.events_of(kind) if e.discrete]
             if ev:
                 e = ev[0]
                 row[kind] = {"eta": e.eta, "sigma": e.sigma, "converged": e.converged,
@@ -209,18 +232,20 @@ def plot(res, claims):
     t = np.linspace(r["grid_eta"][0], e, 50)
     ax[1].plot(t, np.polyval(np.polyfit(np.array(r["grid_eta"]) - c, r["grid_margin2"], 2), t - c), "k:",
                lw=0.8, label="quadratic fit (1024 nodes)")
-    ax[1].axvline(e, color="k", lw=0.8, label=f"eta_e = {e:.7f}")
+    ax[1].axvline(e, color="k", lw=0.8, ls=":", label=f"older polynomial fit {e:.7f}")
+    e = res["continuum"]["library_end"]["eta"]
+    ax[1].axvline(e, color="k", lw=0.8, label=f"eta_e = {e:.7f} (branch())")
     ax[1].axhline(0, color="gray", lw=0.5)
     ax[1].set_xlabel("eta")
     ax[1].set_ylabel("(Legendre margin)^2")
-    ax[1].set_title("m^2 vanishes linearly at the continuum limit")
+    ax[1].set_title("m^2 vanishes at the continuum limit (with a delta log delta bend)")
     for k, m in res["margins"].items():
         ax[2].plot(m["eta"], m["margin"], ".-", label=f"Galerkin N = {k}")
     ax[2].axvline(e, color="k", lw=0.8, label="continuum eta_e")
     ax[2].axhline(0, color="gray", lw=0.5)
     ax[2].set_xlabel("eta")
     ax[2].set_xlim(0.10, 0.12)
-    ax[2].set_title("Legendre margin along branch() to its ellipticity event")
+    ax[2].set_title("N-mode Legendre margin along branch() (cut at the continuum end)")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=7)
@@ -228,14 +253,20 @@ def plot(res, claims):
 
 
 def make_claims(res):
-    ell, cr = res["continuum"]["ellipticity"], res["continuum"]["crease"]
+    ell, cr = res["continuum"]["library_end"], res["continuum"]["crease"]
+    old = res["continuum"]["ellipticity"]
+    last = max(old["runs"], key=lambda r: r["last_solvable_eta"])
+    spurious = (f": its 'last solvable' orbit at eta = {last['last_solvable_eta']:.7f} ({last['n_nodes']} "
+                f"nodes, margin {last['margin_at_last_solvable']:.1e}) lies past the limit, an under-resolved "
+                "orbit" if last["last_solvable_eta"] > ell["eta"] else "")
     cv, src = res["convergence"], "validation/results/events_continuum.json"
     f = cv["power_fit_eta_N>=24"]
     return [
         claim("AUTO-07p 'failed to converge' at the end points of the branch (sec. 4.1)",
               "end point sigma = 0.2454470 (AUTO, as reported in issue 4)",
               f"continuum ellipticity limit eta_e = {ell['eta']:.7f} +- {ell['eta_error']:.0e}, "
-              f"sigma_e = {ell['sigma']:.7f} +- {ell['sigma_error']:.0e} (first integrals)",
+              f"sigma_e = {ell['sigma']:.7f} +- {ell['sigma_error']:.0e} (branch(), first integrals; "
+              f"the older polynomial fit gives {old['eta']:.7f}, superseded{spurious})",
               f"{0.2454470 - ell['sigma']:+.1e}",
               "explained: the Legendre matrix of w in (mu', theta') becomes singular there", src),
         claim("Galerkin ellipticity event converges to the continuum limit", "-",
@@ -251,12 +282,13 @@ def main():
     c = locate_crease(P, 0.04, 0.06)
     crease = {"eta": c.eta, "sigma": float(c.sigma), "eta_error": c.error, "message": c.message}
     ell = continuum_ellipticity()
+    end = library_continuum_end()
     rows, margins = discrete_events()
     res = {"params": dict(zip(("eps", "alpha", "gamma"), P.as_tuple())),
-           "continuum": {"crease": crease, "ellipticity": ell,
+           "continuum": {"crease": crease, "ellipticity": ell, "library_end": end,
                          "library_locate_ellipticity_limit": library_ellipticity()},
            "discrete": rows, "margins": {str(k): v for k, v in margins.items()},
-           "convergence": convergence(rows, crease, ell)}
+           "convergence": convergence(rows, crease, end)}
     res["seconds"] = time.perf_counter() - t0
     claims = make_claims(res)
     write("events_continuum", res, claims)

@@ -17,7 +17,7 @@ not available, so this script tests readings of the two coordinates:
 A reading "puts a point on a branch" if some equilibrium of the branch has
 both coordinates within 0.005 (the printed 2 decimals) of it.  Branches
 tested: the smooth truncated-surface branch (GalerkinRod N = 64, cut at the
-continuum limit eta_e = 0.1165927 of validation/events_continuum.py), the
+continuum end of ``branch()``, eta_e = 0.1165938 +- 2.7e-7, validation/continuum_end.py), the
 exact-surface branch (N = 32, up to its crease), and the spurious discrete
 continuations past ellipticity for N = 12 and 16 (validation/beyond_ellipticity.py).
 All measures are Z2 invariant (the image branch has eta < 0; |eta| is used).
@@ -44,7 +44,6 @@ from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
 from galerkin_rod.shapes import deformed_shape  # noqa: E402
 
 P = CANONICAL
-ETA_E = 0.1165927           # validation/results/events_continuum.json: continuum.ellipticity.eta
 POINTS = {"A": (0.21, 0.58), "B": (0.20, 1.21)}
 TOL = 0.005
 X = np.linspace(0.0, 1.0, 2001)
@@ -165,14 +164,16 @@ def main():
     t0 = time.perf_counter()
     branches = {}
     rod = GalerkinRod(P, 64)
-    branches["smooth_truncated"] = study(rod, rod.branch(ds0=0.002, ds_max=0.002), upto=ETA_E)
+    smooth = rod.branch(ds0=0.002, ds_max=0.002)           # ends at the continuum end point
+    eta_e = abs(smooth.metadata["continuum_end"]["eta"])
+    branches["smooth_truncated"] = study(rod, smooth, upto=eta_e)
     ex = GalerkinRod(P, 32, surface="exact")
     branches["exact_surface"] = study(ex, ex.branch(ds0=0.002, ds_max=0.002, eta_max=0.2, stop_at=("crease",)))
     for n in (12, 16):
         r = GalerkinRod(P, n)
         branches[f"spurious_past_ellipticity_N{n}"] = study(r, r.branch(eta_max=0.14, stop_at=(), max_steps=90))
     res = {"params": dict(zip(("eps", "alpha", "gamma"), P.as_tuple())), "paper_points": POINTS,
-           "tolerance": TOL, "continuum_eta_e": ETA_E, "branches": branches}
+           "tolerance": TOL, "continuum_eta_e": eta_e, "branches": branches}
     res["seconds"] = time.perf_counter() - t0
     claims = make_claims(res)
     write("paper_marked_points", res, claims)

@@ -50,13 +50,15 @@ def branch(surface, stop_at, n=N, eta_max=0.2, max_steps=150):
     rod = GalerkinRod(P, n, surface=surface)
     b = rod.branch(eta_max=eta_max, stop_at=stop_at, max_steps=max_steps)
     upto = len(b)
-    ell = b.events_of("ellipticity")
-    if ell:
+    # the N-mode problem's ellipticity event; a branch ended at the continuum end (truncated
+    # surface) is cut there already, so all its points count
+    ell = [e for e in b.events_of("ellipticity") if e.discrete]
+    if ell and not [e for e in b.events_of("ellipticity") if not e.discrete]:
         upto = ell[0].index + 1
     return {"n_modes": n, "surface": surface, "sigma_c": rod.sigma_c(), "beta2": rod.pitchfork().beta2,
             "status": b.status, "stop_reason": b.stop_reason,
             "events": [{"kind": e.kind, "eta": e.eta, "sigma": e.sigma, "converged": e.converged,
-                        "message": e.message} for e in b.events],
+                        "discrete": e.discrete, "message": e.message} for e in b.events],
             "n_negative_before_ellipticity": sorted(set(int(k) for k in b.n_negative[1:upto])),
             "eta": b.eta.tolist(), "sigma": b.sigma.tolist(), "n_negative": b.n_negative.tolist()}
 
@@ -86,7 +88,7 @@ def exact_events():
         row = {"n_modes": n, "status": b.status, "stop_reason": b.stop_reason,
                "last_eta": float(b.eta[-1]), "last_sigma": float(b.sigma[-1])}
         for kind in ("crease", "ellipticity"):
-            ev = b.events_of(kind)
+            ev = [e for e in b.events_of(kind) if e.discrete]
             row[kind] = ({"eta": ev[0].eta, "sigma": ev[0].sigma, "converged": ev[0].converged}
                          if ev else None)
         rows.append(row)
