@@ -513,7 +513,7 @@ def make_claims(res):
     out.append(claim(
         "older continuum ellipticity limit (events_continuum.py before issue 10)", "-",
         f"eta_e = {old['eta']:.7f} +- {old['eta_error']:.1e}, sigma_e = {old['sigma']:.7f} +- "
-        f"{old['sigma_error']:.1e} is excluded: a smooth resolved orbit exists at eta = {lo['eta']:.7f} "
+        f"{old['sigma_error']:.1e} is excluded: a smooth resolved orbit exists at eta = {lo['eta']:.8f} "
         f"(delta = {lo['delta']:.1e} > 0, {lo['n_nodes'][0]}/{lo['n_nodes'][1]} nodes agree to "
         f"{lo['z_change_between_node_counts']:.0e})",
         f"{old['eta'] - b['eta']:+.1e} in eta ({abs(old['eta'] - b['eta']) / old['eta_error']:.1f} bars), "
