@@ -1061,6 +1061,11 @@ class GalerkinRod:
         from .equilibrium import check_eta
         return self.equilibria([check_eta(eta)], method=method, check=check, **kwargs)[0]
 
+    def _equilibrium(self, eta, verify=True, **kwargs):
+        """:meth:`equilibrium` with ``check=True``; ``verify`` as in :meth:`_equilibria`."""
+        from .equilibrium import check_eta
+        return self._equilibria([check_eta(eta)], "series", True, verify, **kwargs)[0]
+
     @single_threaded_blas
     def equilibria(self, etas, method="series", check=True, **kwargs):
         """Equilibria of this N-mode problem at several amplitudes (one sign, increasing |eta|).
@@ -1087,19 +1092,27 @@ class GalerkinRod:
             solutions of the same discrete problem.  ``tol`` here is the
             Newton tolerance on the gradient of this problem.
         check : bool
-            Refuse (raise :class:`EquilibriumError`, status ``"not_elliptic"``)
-            a solution where strong ellipticity fails somewhere on the rod: it
-            has no continuum solution behind it
-            (:func:`galerkin_rod.resolution.check_continuum`).  ``False`` keeps
-            such discrete solutions (studies of the discrete problem).
+            Refuse (raise :class:`EquilibriumError`) a solution with no
+            continuum solution behind it: status ``"not_elliptic"`` where
+            strong ellipticity fails somewhere on the rod
+            (:func:`galerkin_rod.resolution.check_continuum`), ``"no_continuum"``
+            where the basis twice as large has no strongly elliptic equilibrium
+            next to it (past the continuum end of the branch, where the N-mode
+            problem can still be elliptic).  ``False`` keeps such discrete
+            solutions (studies of the discrete problem).
 
         Returns
         -------
         list of Equilibrium
         """
-        from .resolution import _FixedNErrors, check_continuum
         if not isinstance(check, bool):
             raise TypeError(f"check = {check!r} must be a bool")
+        return self._equilibria(etas, method, check, check, **kwargs)
+
+    def _equilibria(self, etas, method, check, verify, **kwargs):
+        """:meth:`equilibria`; ``verify`` adds the existence check on the basis twice as large."""
+        from .equilibrium import EquilibriumError
+        from .resolution import _FixedNErrors, check_continuum
         if method == "series":
             from .series import series_equilibria
             order = kwargs.pop("order", None)
@@ -1113,6 +1126,20 @@ class GalerkinRod:
             check_continuum(self, out)
         errors = _FixedNErrors(self, [q.eta for q in out], [q.sigma for q in out],
                                np.array([q.a for q in out]))
+        if verify and out:
+            # a state of this basis with no strongly elliptic equilibrium of the basis twice as
+            # large next to it has no continuum solution behind it (e.g. past the continuum end,
+            # where the N-mode problem is still elliptic): refuse it
+            bad = [q for q in out if not math.isfinite(errors(q.eta))]
+            if bad:
+                q = bad[0]
+                why = (f"the {2 * self.n_modes}-mode problem has no strongly elliptic equilibrium "
+                       f"next to this state")
+                raise EquilibriumError(
+                    f"the {self.n_modes}-mode equilibrium at eta = {q.eta:.10g} (sigma = "
+                    f"{q.sigma:.10g}) has no continuum solution behind it: {why} (past the "
+                    "continuum end of the branch, or a basis too small to resolve it)",
+                    "no_continuum", why, q.eta)
         return [q.with_error(errors) for q in out]
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),

@@ -180,13 +180,21 @@ def fixed_n_error(d, etas, sigmas, A=None):
             for t, m in zip(ok, margins):
                 if m > 0.0:
                     ref[t] = res[t].sigma
+        # where the embedded start did not lead to an elliptic equilibrium (a state far from
+        # the 2N one), the 2N basis's own route decides whether one exists at that amplitude
+        for t in np.flatnonzero(~np.isfinite(ref)):
+            try:
+                ref[t] = fine._equilibrium(float(etas[t]), verify=False).sigma
+            except EquilibriumError:
+                pass
     else:
         try:
-            ref = np.array([q.sigma for q in fine.equilibria(etas, check=True)], dtype=float)
+            ref = np.array([q.sigma for q in fine._equilibria(etas, "series", True, False)],
+                           dtype=float)
         except EquilibriumError:
             for t, e in enumerate(etas):
                 try:
-                    ref[t] = fine.equilibrium(float(e), check=True).sigma
+                    ref[t] = fine._equilibrium(float(e), verify=False).sigma
                 except EquilibriumError:
                     pass
     scale = max(getattr(d, "residual_scale", 1.0), fine.residual_scale)
@@ -200,13 +208,14 @@ def _solve_level(rod, etas):
 
     Returns a list with an Equilibrium or the EquilibriumError per amplitude.
     """
+    # the level sequence itself is the existence check: no 2N verification here
     try:
-        return rod.equilibria(etas, check=True)
+        return rod._equilibria(etas, "series", True, False)
     except EquilibriumError:
         out = []
         for e in etas:
             try:
-                out.append(rod.equilibrium(float(e), check=True))
+                out.append(rod._equilibrium(float(e), verify=False))
             except EquilibriumError as exc:
                 out.append(exc)
         return out

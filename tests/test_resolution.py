@@ -243,3 +243,16 @@ def test_spectrum_to_a_tolerance():
     assert sp.sigma[0] == pytest.approx(float(gr.sigma_c(CANONICAL)), abs=1e-13)
     with pytest.raises(ValueError, match="tol"):
         GalerkinRod(CANONICAL, 8).spectrum(4, tol=0.0)
+
+
+def test_fixed_basis_state_past_the_continuum_end_is_refused():
+    """At eta = 0.117 the 24-mode problem is still elliptic (its own event is at 0.11748) but
+    the continuum branch ended at 0.1165936: no 48-mode elliptic equilibrium stands next to
+    it, so it is refused; just below the end the state is returned with its bound."""
+    rod = GalerkinRod(CANONICAL, 24)
+    with pytest.raises(EquilibriumError) as info:
+        rod.equilibrium(0.117)
+    assert info.value.status == "no_continuum"
+    q = rod.equilibrium(0.1165)
+    assert 0 < q.sigma_error < 1e-3
+    assert rod.equilibrium(0.117, check=False).sigma_error == math.inf
