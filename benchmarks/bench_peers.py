@@ -45,7 +45,7 @@ Accuracy
     ``FirstIntegralRod(p, n_nodes=1024).walk(etas)``); for AUTO also the
     error on the branch at the amplitude AUTO actually located;
     branch job: the end point against the continuum limit
-    (eta_e, sigma_e) of ``validation/results/events_continuum.json`` (error
+    (eta_e, sigma_e) of ``validation/results/continuum_end.json`` (error
     = max(|d eta|, |d sigma|); that reference's own error bar is quoted),
     and the branch point against sigma_c.
 
@@ -141,12 +141,11 @@ def run_job(tool, job, run_dir=None):
 def _ours_branch(b):
     """End point and branch point of a galerkin_rod Branch (public attributes only).
 
-    The end point is the event the branch stopped at (today the discrete
-    'ellipticity' event); if a later version reports a continuum end point as
-    an event whose kind mentions 'continuum', that one is used.
+    The end point is the continuum end of the branch (the 'ellipticity' event
+    with ``discrete=False``), else the event the branch stopped at.
     """
     ev = list(b.events)
-    cont = [e for e in ev if "continuum" in e.kind]
+    cont = [e for e in ev if e.kind == "ellipticity" and not getattr(e, "discrete", True)]
     stop = [e for e in ev if e.kind == "ellipticity"] or [e for e in ev if e.kind == "stop"]
     end = cont[-1] if cont else (stop[-1] if stop else None)
     bif = [e for e in ev if e.kind == "bifurcation"]
@@ -252,10 +251,13 @@ def _sigma_ref_at(etas):
 
 
 def _continuum():
-    with open(os.path.join(ROOT, "validation", "results", "events_continuum.json")) as fh:
-        c = json.load(fh)["continuum"]["ellipticity"]
+    """The continuum limit of the canonical case: validation/continuum_end.py, route (b)
+    (level-distance extrapolation, bars 2e-9; docs/continuum.md section 5)."""
+    with open(os.path.join(ROOT, "validation", "results", "continuum_end.json")) as fh:
+        c = json.load(fh)["cases"]["canonical"]["route_b"]
     return dict(eta=c["eta"], sigma=c["sigma"], eta_error=c["eta_error"],
-                sigma_error=c["sigma_error"], source="validation/results/events_continuum.json")
+                sigma_error=c["sigma_error"],
+                source="validation/results/continuum_end.json: cases.canonical.route_b")
 
 
 def _accuracy(tool, job, out, ref, cont, sigma_c, ref_at):

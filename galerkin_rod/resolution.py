@@ -356,7 +356,11 @@ def _crease_error(rod, br, fine):
 
     try:
         e0, e1 = ev.eta, ev.eta + 1e-7 * max(abs(ev.eta), 1e-3)
-        m0, m1 = margin(e0), margin(e1)
+        m0 = margin(e0)
+        s0 = state[1]
+        m1 = margin(e1)
+        s1 = state[1]
+        slope = (s1 - s0) / (e1 - e0)                  # d sigma / d eta on the branch
         for _ in range(20):
             if m1 == m0:
                 break
@@ -370,8 +374,11 @@ def _crease_error(rod, br, fine):
     except (EquilibriumError, ValueError):
         return ev, math.inf, math.inf
     scale = fine.residual_scale
-    return (ev, estimate_error((rod.n_modes, fine.n_modes), (ev.eta, eta2), scale),
-            estimate_error((rod.n_modes, fine.n_modes), (ev.sigma, sig2), scale))
+    eta_err = estimate_error((rod.n_modes, fine.n_modes), (ev.eta, eta2), scale)
+    # sigma at the event moves with its location: add the slope times the location's bound
+    sig_err = (estimate_error((rod.n_modes, fine.n_modes), (ev.sigma, sig2), scale)
+               + abs(slope) * eta_err)
+    return ev, eta_err, sig_err
 
 
 def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwargs=None):

@@ -128,9 +128,11 @@ def branch_points():
     ref = locate_crease(P, 0.04, 0.06)
     crease = {"eta": cr.eta, "eta_error": cr.eta_error, "sigma": cr.sigma, "sigma_error": cr.sigma_error,
               "continuum_eta": ref.eta, "continuum_sigma": ref.sigma,
-              "true_eta_error": abs(abs(cr.eta) - ref.eta), "true_sigma_error": abs(cr.sigma - ref.sigma)}
-    crease["covers"] = bool(crease["eta_error"] >= crease["true_eta_error"]
-                            and crease["sigma_error"] >= crease["true_sigma_error"])
+              "true_eta_error": abs(abs(cr.eta) - ref.eta), "true_sigma_error": abs(cr.sigma - ref.sigma),
+              "reference_eta_error": ref.error, "reference_sigma_error": ref.sigma_error}
+    # covered within the reference's own bar (locate_crease: the difference of two node counts)
+    crease["covers"] = bool(crease["eta_error"] + ref.error >= crease["true_eta_error"]
+                            and crease["sigma_error"] + ref.sigma_error >= crease["true_sigma_error"])
     return {"n_modes": 16, "status": b.status, "points": rows, "crease": crease,
             "all_cover": all(r["covers"] is not False for r in rows),
             "max_overstatement": max(r["overstatement"] for r in rows if "overstatement" in r)}
