@@ -17,11 +17,16 @@ How :func:`ellipticity_limit` finds ``eta_e`` (``docs/continuum.md``):
    while ``m > 0``), seeded from any converged equilibrium below the limit;
 2. they are placed at geometrically shrinking distances from the current
    estimate of ``eta_e`` (each step halves the distance predicted by a linear
-   fit of ``m^2``), until ``m < m_stop``;
-3. near a saddle passage the branch depends on ``y = m^2`` (the distance of the
-   orbit's level from the saddle level) through powers of ``m`` and
-   ``y log y`` terms; ``eta(y)`` and ``sigma(y)`` are fitted with several such
-   expansions on the last points, each evaluated at ``y = 0``;
+   fit of ``m^2``, prescribing sigma where it is monotone, else eta), until
+   ``m < m_stop``;
+3. for each of the last points the level distance ``delta = C - H*`` of the
+   orbit above the saddle of the level function H of eq. (C) is computed
+   (:meth:`FirstIntegralRod.level_distance`; the orbit reaches that saddle at
+   the limit); near the saddle passage the branch is analytic in ``delta`` plus
+   ``delta^k log delta`` terms, so ``eta(delta)`` and ``sigma(delta)`` are
+   fitted with such expansions on the last points and evaluated at
+   ``delta = 0`` (where a saddle search fails, expansions in the margin ``m``,
+   with ``m^2 ~ delta``, serve instead);
 4. the estimate is the median over the fits; the error bar is the largest
    deviation of a fit from it plus the change of the estimate between two node
    counts of the orbit quadrature.
@@ -62,6 +67,16 @@ _MODELS = {
 }
 
 
+# Expansions of eta(delta) and sigma(delta) in the level distance delta = C - H* of the orbit
+# above the saddle it reaches at the limit (L = log delta): analytic in delta plus delta^k log
+# delta terms, no odd powers of sqrt(delta) (validation/continuum_end.py, route (b)).
+_DELTA_MODELS = {
+    "d,dL": lambda d, L: [d, d * L],
+    "d,dL,d2": lambda d, L: [d, d * L, d * d],
+    "d,dL,d2,d2L": lambda d, L: [d, d * L, d * d, d * d * L],
+}
+
+
 @dataclass(frozen=True)
 class EllipticityLimit:
     """Continuum location of the loss of strong ellipticity (end of the smooth branch).
@@ -93,11 +108,32 @@ class EllipticityLimit:
     details: dict = field(default_factory=dict, repr=False, compare=False)
 
 
-def _fits(m, eta, sigma, windows):
-    """Every model fitted on each window of the last points; values at m = 0."""
+def _level_distances(P, rod):
+    """``delta = C - H*`` of each orbit (:meth:`FirstIntegralRod.level_distance` of ``rod``;
+    the saddle depends on (M, sigma) only, not on the quadrature), or None.
+
+    Each saddle search starts from the previous saddle; None if a search fails
+    or a delta is not positive (then the fits fall back to the margin).
+    """
+    out, start = [], None
+    for _, o in P:
+        d = o.extra.get("delta")
+        if d is None:
+            try:
+                d, start = rod.level_distance(o, start)
+            except (FirstIntegralError, np.linalg.LinAlgError):
+                return None
+            o.extra["delta"] = d
+        out.append(d)
+    out = np.array(out)
+    return out if np.all(out > 0) and np.all(np.diff(out) < 0) else None
+
+
+def _fits(m, eta, sigma, windows, models=None):
+    """Every model fitted on each window of the last points; values at m = 0 (or delta = 0)."""
     out = {}
     L = np.log(m)
-    for name, cols in _MODELS.items():
+    for name, cols in (_MODELS if models is None else models).items():
         for n in windows:
             if n > m.size or n < len(cols(m[:1], L[:1])) + 2:
                 continue
@@ -221,10 +257,12 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
     window = pts[-max(windows):]
 
     def fitted(P):
-        m = np.array([o.legendre_margin for _, o in P])
         eta = np.array([e for e, _ in P])
         sig = np.array([o.sigma for _, o in P])
-        return _fits(m, eta, sig, windows)
+        delta = _level_distances(P, rod)
+        if delta is not None:
+            return _fits(delta, eta, sig, windows, _DELTA_MODELS)
+        return _fits(np.array([o.legendre_margin for _, o in P]), eta, sig, windows)
 
     def medians(fits):
         return (float(np.median([v[0] for v in fits.values()])),

@@ -50,6 +50,7 @@ _TWO_PI = 2.0 * math.pi
 _Q_PARTIALS = ((2,), (2, 2))
 _ORBIT_PARTIALS = ((), (1,), (1, 1), (1, 2), (2, 2))
 _TURNING_PARTIALS = ((), (0,), (0, 0), (0, 2), (2, 2))
+_SADDLE_PARTIALS = ((0,), (0, 1), (1, 2), (0, 2), (2, 2), (1, 1))
 
 
 class FirstIntegralError(RuntimeError):
@@ -597,6 +598,60 @@ class FirstIntegralRod:
             else:
                 hi = mid
         return lo, orb
+
+    # -- the saddle of the level function (the end of the smooth branch) ------------------
+    def level_gradient(self, mu, p, M, sigma):
+        """``(H_mu, -H_p / p)`` of the level function ``H = w - p w_p - M q`` of eq. (C).
+
+        With ``q(mu, p)`` from eq. (M) (``q_mu = -w_qmu / w_qq``, ``q_p = -w_qp /
+        w_qq``): ``H_mu = w_mu - p (w_pmu - w_pq w_qmu / w_qq)`` and ``-H_p / p =
+        det L / w_qq``; both vanish at a saddle of H off the axis p = 0.
+        """
+        q = self._q_of(np.array(mu, float), np.array(p, float), M, sigma)      # eq. (M)
+        d1, d12, d23, d13, d33, d22 = self.w.partials(mu, p, q, sigma, _SADDLE_PARTIALS)
+        return np.array([float(d1 - p * (d12 - d23 * d13 / d33)), float(d22 - d23 ** 2 / d33)])
+
+    def saddle(self, M, sigma, start):
+        """The saddle ``(mu*, p*)`` of H near ``start`` and its level ``H*`` (2-D Newton).
+
+        Raises
+        ------
+        FirstIntegralError
+            If Newton does not converge.
+        """
+        z = np.array(start, float)
+        for _ in range(50):
+            F = self.level_gradient(*z, M, sigma)
+            J = np.empty((2, 2))
+            for k in range(2):
+                h = 1e-6 * max(abs(z[k]), 1e-3)
+                zp, zm = z.copy(), z.copy()
+                zp[k] += h
+                zm[k] -= h
+                J[:, k] = (self.level_gradient(*zp, M, sigma) - self.level_gradient(*zm, M, sigma)) / (2 * h)
+            dz = np.linalg.solve(J, -F)
+            z = z + dz
+            if np.max(np.abs(dz) / np.abs(z)) < 1e-15:
+                break
+        else:
+            raise FirstIntegralError(f"no saddle of the level function near {start} "
+                                     f"(M = {M}, sigma = {sigma})")
+        q = self._q_of(np.array(z[0]), np.array(z[1]), M, sigma)
+        return z, float(self._H(z[0], z[1], q, M, sigma))                    # eq. (C)
+
+    def level_distance(self, orb, start=None):
+        """``delta = C - H*``: the orbit's level above the saddle it approaches at the end.
+
+        The saddle is searched from ``start`` or from the orbit node of smallest
+        Legendre margin; returns ``(delta, (mu*, p*))``.  ``delta`` vanishes at
+        the loss of strong ellipticity and is positive on smooth orbits before it.
+        """
+        if start is None:
+            lm = self.w.legendre_margin(orb.mu, orb.p, orb.q, orb.sigma)
+            j = int(np.argmin(lm))
+            start = (orb.mu[j], orb.p[j])
+        z, h = self.saddle(orb.M, orb.sigma, start)
+        return orb.C - h, z
 
     def guess_from_fields(self, mu, p, q, sigma):
         """Newton guess ``(mu_min, M, sigma)`` for :meth:`solve` from sampled fields of an equilibrium.

@@ -58,11 +58,13 @@ def test_equilibrium_errors(rod):
     assert exc.value.status and exc.value.eta > 0.1
 
 
-#: The continuum ellipticity limit of the canonical case by the validation's own route
-#: (validation/events_continuum.py: first-integral orbits bisected on existence, m^2 fitted by
-#: polynomials in a 6e-5 window; its bar, 4.9e-7, leaves out the m^2 log m term of the expansion,
-#: docs/continuum.md), and the amplitudes the first-integral route still solves at.
-ETA_E_VALIDATION, SIGMA_E_VALIDATION = 0.1165927, 0.2454481
+#: The continuum ellipticity limit of the canonical case by validation/continuum_end.py, route
+#: (b) (cases.canonical.route_b: orbits marched at prescribed level distance on 1536 and 2048
+#: nodes, 24 points, fits in delta and delta log delta; bars 2.3e-9, 2.7e-9), and its lower
+#: bound (route_d: a resolved smooth orbit at eta = 0.11659357).  The older validation value
+#: 0.1165927 +- 4.9e-7 is excluded by that bound (docs/continuum.md section 5).
+ETA_E_VALIDATION, SIGMA_E_VALIDATION = 0.11659359, 0.24544704
+ETA_E_LOWER_BOUND = 0.11659357
 
 
 def _discrete(branch, kind="ellipticity"):
@@ -93,9 +95,13 @@ def test_branch_ends_at_the_continuum_limit(rod, branch):
     stop = branch.events[-1]
     assert branch.status == "completed" and "continuum end" in branch.stop_reason
     assert stop.eta == cont.eta and stop.sigma == cont.sigma and not stop.discrete
-    # within 3e-6 of the validation's value, with error bars below 1e-6
+    # within 3e-6 of the validation's value (issue 10), its bars covering it (plus the
+    # validation's own 3e-9), and above the lower bound
     assert abs(cont.eta - ETA_E_VALIDATION) < 3e-6 and abs(cont.sigma - SIGMA_E_VALIDATION) < 3e-6
+    assert abs(cont.eta - ETA_E_VALIDATION) <= cont.eta_error + 3e-9
+    assert abs(cont.sigma - SIGMA_E_VALIDATION) <= cont.sigma_error + 3e-9
     assert 0 < cont.eta_error < 1e-6 and 0 < cont.sigma_error < 1e-6
+    assert cont.eta + cont.eta_error > ETA_E_LOWER_BOUND
     # the N-mode event lies beyond it (eta_N - eta_e ~ 0.27 N^-1.8, docs/branch.md section 2)
     assert cont.eta + cont.eta_error < ell.eta
     assert ell.eta - cont.eta == pytest.approx(0.268 * 24 ** -1.8, rel=0.2)

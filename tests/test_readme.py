@@ -19,12 +19,12 @@ def test_readme_tour_runs(tmp_path, monkeypatch):
     assert gr.pitchfork(ns["p"]).beta2 == pytest.approx(-3.41762850455, abs=1e-10)
     assert gr.pitchfork(ns["p"], printed=True).beta2 == pytest.approx(-2.91884536, abs=1e-8)
     assert [e.kind for e in ns["br"].events][:1] == ["bifurcation"]
-    # the quoted continuum end (README: eta = 0.116594 +- 7e-7, sigma = 0.2454467 +- 5e-7) and
+    # the quoted continuum end (README: eta = 0.1165936 +- 1e-7, sigma = 0.2454470 +- 1e-7) and
     # the bounds of the tolerance-driven equilibria
     end = ns["end"]
     assert not end.discrete and end.kind == "stop"
-    assert abs(end.eta - 0.116594) <= end.eta_error + 5e-7 and end.eta_error < 1e-6
-    assert abs(end.sigma - 0.2454467) <= end.sigma_error + 5e-8 and end.sigma_error < 1e-6
+    assert abs(end.eta - 0.1165936) <= end.eta_error + 5e-8 and end.eta_error < 2e-7
+    assert abs(end.sigma - 0.2454470) <= end.sigma_error + 5e-8 and end.sigma_error < 2e-7
     tour = gr.equilibria(ns["p"], [0.02, 0.05, 0.1], tol=1e-8)     # as in the tour
     assert all(q.sigma_error <= 1e-8 for q in tour) and tour[0].n_modes < tour[-1].n_modes
     # one sigma: (1500 - 1000)/(1500 + 1000) = 0.2 for the canonical tissue, below sigma_c = 0.2707

@@ -166,38 +166,11 @@ def route_a(p, branch):
 
 
 # ------------------------------------------------------------------ route (b)
-def level_gradient(rod, mu, p, M, sigma):
-    """``(H_mu, -H_p / p)`` of the level function ``H = w - p w_p - M q`` of eq. (C).
-
-    With ``q(mu, p)`` from eq. (M) (``q_mu = -w_qmu/w_qq``, ``q_p = -w_qp/w_qq``):
-    ``H_mu = w_mu - p (w_pmu - w_pq w_qmu / w_qq)`` and ``-H_p / p = det L / w_qq``.
-    """
-    q = rod._q_of(np.array(mu, float), np.array(p, float), M, sigma)    # eq. (M)
-    d1, d12, d23, d13, d33, d22 = rod.w.partials(mu, p, q, sigma,
-                                                 ((0,), (0, 1), (1, 2), (0, 2), (2, 2), (1, 1)))
-    return np.array([float(d1 - p * (d12 - d23 * d13 / d33)), float(d22 - d23 ** 2 / d33)])
-
-
 def saddle(rod, M, sigma, start):
-    """2-D Newton (central-difference Jacobian) for the saddle of H; returns ``(mu*, p*), H*``."""
-    z = np.array(start, float)
-    for _ in range(50):
-        F = level_gradient(rod, *z, M, sigma)
-        J = np.empty((2, 2))
-        for k in range(2):
-            h = 1e-6 * max(abs(z[k]), 1e-3)
-            zp, zm = z.copy(), z.copy()
-            zp[k] += h
-            zm[k] -= h
-            J[:, k] = (level_gradient(rod, *zp, M, sigma) - level_gradient(rod, *zm, M, sigma)) / (2 * h)
-        dz = np.linalg.solve(J, -F)
-        z = z + dz
-        if np.max(np.abs(dz) / np.abs(z)) < 1e-15:
-            break
-    else:
-        raise FirstIntegralError(f"no saddle of the level function near {start} (M = {M}, sigma = {sigma})")
-    q = rod._q_of(np.array(z[0]), np.array(z[1]), M, sigma)
-    return z, float(rod._H(z[0], z[1], q, M, sigma))                 # eq. (C)
+    """The saddle of the level function H of eq. (C) and its level (the library's
+    :meth:`FirstIntegralRod.saddle`, which continuum.ellipticity_limit uses as well; this
+    route differs in its march at prescribed delta, its node counts and its fits)."""
+    return rod.saddle(M, sigma, start)
 
 
 def min_margin_nodes(rod, orb):
