@@ -45,6 +45,7 @@ _LAZY = {
     **dict.fromkeys(("Shape", "deformed_shape"), "shapes"),
     **dict.fromkeys(("SweepResult", "sweep"), "sweep"),
     **dict.fromkeys(("equilibria", "equilibrium", "branch"), "api"),
+    "truncation_study": "study",
 }
 
 __all__ = ["CANONICAL", "EPS_MAX", "Params", "sigma_const_eq", *_LAZY]
@@ -52,7 +53,7 @@ __all__ = ["CANONICAL", "EPS_MAX", "Params", "sigma_const_eq", *_LAZY]
 #: the submodules, reachable as attributes (``gr.series``) as after an eager import
 _SUBMODULES = ("analytic", "api", "basis", "cli", "continuation", "continuum", "energy",
                "equilibrium", "finite_differences", "first_integrals", "galerkin", "params",
-               "pitchfork", "plotting", "reduction", "resolution", "series", "shapes", "sweep")
+               "pitchfork", "plotting", "reduction", "resolution", "series", "shapes", "study", "sweep")
 
 
 def __getattr__(name):
@@ -100,3 +101,4 @@ if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
     from .shapes import Shape, deformed_shape
     from .sweep import SweepResult, sweep
     from .api import branch, equilibria, equilibrium
+    from .study import truncation_study
