@@ -76,8 +76,10 @@ QUANTITY_NAMES = ("sigma_c", "kappa", "beta2", ("sigma", "eta"), ("event", "crea
 CLOSED_FORM_ULPS = 64
 #: Node counts of the first-integral reference of sigma(eta) (bar: their difference).
 REFERENCE_NODES = (512, 1024)
-#: Tolerance of the fallback reference of sigma(eta) (:func:`resolved_equilibria`).
+#: Tolerance and largest basis of the fallback reference of sigma(eta)
+#: (:func:`resolved_equilibria`, used where the first-integral route fails).
 REFERENCE_TOL = 1e-11
+REFERENCE_MAX_N = 128
 _EVENT_KINDS = ("crease", "ellipticity")
 _COORDS = ("eta", "sigma")
 
@@ -437,15 +439,17 @@ class _Spec:
         fails = _failure_types()
         etas = np.linspace(min(0.01, eta), eta, max(2, int(math.ceil(eta / 0.01)) + 1))
         try:
-            s = [FirstIntegralRod(self.p, surface=self.surface, n_nodes=m).walk(etas)[-1].sigma
-                 for m in REFERENCE_NODES]
+            # steps down to 1e-5 only: a walk that needs smaller ones is at the end of the branch
+            s = [FirstIntegralRod(self.p, surface=self.surface, n_nodes=m).walk(
+                etas, min_step=1e-5)[-1].sigma for m in REFERENCE_NODES]
             return (float(s[-1]), float(estimate_error(REFERENCE_NODES, s)),
                     f"first-integral route at {REFERENCE_NODES[1]} nodes (bar: against "
                     f"{REFERENCE_NODES[0]})")
         except fails as exc:
             why = f"first-integral route failed ({exc}); "
         try:
-            r = resolved_equilibria(self.p, [eta], tol=REFERENCE_TOL, surface=self.surface)[0]
+            r = resolved_equilibria(self.p, [eta], tol=REFERENCE_TOL, surface=self.surface,
+                                    max_n=REFERENCE_MAX_N)[0]
             return (float(r.sigma), float(r.sigma_error),
                     why + f"resolved_equilibria at tol {REFERENCE_TOL:g} (N = {r.n_modes})")
         except fails as exc:
