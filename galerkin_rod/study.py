@@ -61,7 +61,7 @@ import numpy as np
 
 from .params import Params, check_int
 
-__all__ = ["TruncationStudy", "truncation_study", "DEFAULT_STUDY_N_MODES", "QUANTITY_NAMES",
+__all__ = ["TruncationStudy", "truncation_study", "continuum_sigma", "DEFAULT_STUDY_N_MODES", "QUANTITY_NAMES",
            "CLOSED_FORM_ULPS", "REFERENCE_NODES"]
 
 #: Basis sizes of a study by default.
@@ -434,26 +434,8 @@ class _Spec:
         return self._ellipticity_reference()
 
     def _sigma_reference(self, eta):
-        from .first_integrals import FirstIntegralRod
-        from .resolution import estimate_error, resolved_equilibria
-        fails = _failure_types()
-        etas = np.linspace(min(0.01, eta), eta, max(2, int(math.ceil(eta / 0.01)) + 1))
-        try:
-            # steps down to 1e-5 only: a walk that needs smaller ones is at the end of the branch
-            s = [FirstIntegralRod(self.p, surface=self.surface, n_nodes=m).walk(
-                etas, min_step=1e-5)[-1].sigma for m in REFERENCE_NODES]
-            return (float(s[-1]), float(estimate_error(REFERENCE_NODES, s)),
-                    f"first-integral route at {REFERENCE_NODES[1]} nodes (bar: against "
-                    f"{REFERENCE_NODES[0]})")
-        except fails as exc:
-            why = f"first-integral route failed ({exc}); "
-        try:
-            r = resolved_equilibria(self.p, [eta], tol=REFERENCE_TOL, surface=self.surface,
-                                    max_n=REFERENCE_MAX_N)[0]
-            return (float(r.sigma), float(r.sigma_error),
-                    why + f"resolved_equilibria at tol {REFERENCE_TOL:g} (N = {r.n_modes})")
-        except fails as exc:
-            return math.nan, math.nan, why + f"resolved_equilibria failed ({exc})"
+        v, bar, method = continuum_sigma(self.p, [eta], surface=self.surface)
+        return float(v[0]), float(bar[0]), method
 
     def _crease_reference(self):
         from .first_integrals import locate_crease
@@ -486,6 +468,54 @@ class _Spec:
         ev = ev[0]
         v, bar = (ev.eta, ev.eta_error) if self.q[2] == "eta" else (ev.sigma, ev.sigma_error)
         return float(v), float(bar), "continuum end of gr.branch (continuum.ellipticity_limit)"
+
+
+def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
+                    max_n=REFERENCE_MAX_N):
+    """Continuum sigma at amplitudes ``etas`` from a route independent of the Galerkin basis.
+
+    The first-integral route (:meth:`FirstIntegralRod.walk` from eta = 0.01 in
+    steps of at most 0.01, at :data:`REFERENCE_NODES` node counts; the answer
+    of the finer one, its bar :func:`~galerkin_rod.resolution.estimate_error`
+    of the two).  Where that route fails, :func:`resolved_equilibria` at
+    ``tol`` with up to ``max_n`` modes (a Galerkin route, said so in the
+    method).  sigma is even in eta (Z2 symmetry), so ``|eta|`` is used.
+
+    Returns
+    -------
+    values, bars : ndarray
+        NaN where both routes fail.
+    method : str
+        The route used, or why both failed.
+    """
+    from .first_integrals import FirstIntegralRod
+    from .resolution import estimate_error, resolved_equilibria
+    fails = _failure_types()
+    want = np.abs(np.atleast_1d(np.asarray(etas, dtype=float)))
+    order = np.argsort(want)
+    top = float(want.max())
+    grid = np.union1d(np.linspace(min(0.01, float(want.min())), top,
+                                  max(2, int(math.ceil(top / 0.01)) + 1)), want)
+    at = np.searchsorted(grid, want)
+    try:
+        # steps down to 1e-5 only: a walk that needs smaller ones is at the end of the branch
+        s = [np.array([o.sigma for o in FirstIntegralRod(params, surface=surface, n_nodes=m).walk(
+            grid, min_step=1e-5)])[at] for m in REFERENCE_NODES]
+        bars = np.array([estimate_error(REFERENCE_NODES, pair) for pair in zip(*s)])
+        return (s[-1], bars, f"first-integral route at {REFERENCE_NODES[1]} nodes (bar: against "
+                f"{REFERENCE_NODES[0]})")
+    except fails as exc:
+        why = f"first-integral route failed ({exc}); "
+    try:
+        r = resolved_equilibria(params, want[order], tol=tol, surface=surface, max_n=max_n)
+        vals, bars = np.empty(want.size), np.empty(want.size)
+        vals[order] = [q.sigma for q in r]
+        bars[order] = [q.sigma_error for q in r]
+        return (vals, bars, why + f"resolved_equilibria at tol {tol:g} "
+                f"(N = {sorted({q.n_modes for q in r})})")
+    except fails as exc:
+        nan = np.full(want.size, math.nan)
+        return nan, nan.copy(), why + f"resolved_equilibria failed ({exc})"
 
 
 def _best_of(fn, repeats):
