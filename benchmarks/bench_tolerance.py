@@ -11,8 +11,11 @@ truncated surface:
   (nearest on an 81^3 grid of the box in the coordinates
   (log eps, alpha, log gamma), each scaled to [0, 1]; the move is recorded);
 * the amplitudes: ``ETA_FRACTIONS`` (0.25, 0.5, 0.75) of the end of that
-  case's branch (the continuum end of ``gr.branch(p)``, else its last point),
-  i.e. well inside it;
+  case's primary branch (:func:`branch_end`: the continuum end of the pilot
+  ``GalerkinRod(p, 24).branch()``, else its first fold, secondary bifurcation
+  or stability change), i.e. well inside it;
+* every call is stopped after ``JOB_TIMEOUT`` (90 s) and recorded as a
+  timeout; a call slower than 20 s is timed once;
 * for each ``tol``: ``gr.equilibria(p, etas, tol=tol)`` and
   ``gr.branch(p, tol=tol)``; recorded: the chosen ``n_modes``, the reported
   bounds (``sigma_error``), the achieved error against an independent route
@@ -23,8 +26,8 @@ truncated surface:
   reference bar``), whether they meet ``tol``, and the time: warm (best of
   3 in this process after a warm-up call) and fresh (one new Python process:
   interpreter start, ``import galerkin_rod`` and the call, once);
-* for the branch the achieved error is taken at its points (the continuum
-  sigma at the points' eta), the reported bound is ``metadata["sigma_error"]``,
+* for the branch the achieved error is taken at its points up to the first
+  turn in eta (the continuum sigma at the points' eta), the reported bound is ``metadata["sigma_error"]``,
   and the continuum end (eta, eta_error) is recorded with the status.
 
 A failure (``EquilibriumError`` "unresolved", no branch, a reference that
@@ -70,6 +73,11 @@ SIGMA_C_MAX = 0.9
 ETA_FRACTIONS = (0.25, 0.5, 0.75)
 REFERENCE_TOL, REFERENCE_MAX_N = 1e-12, 256
 REPEATS = 3
+#: A call that takes longer is stopped and recorded as a timeout (SIGALRM); a call longer than
+#: SLOW_CALL is timed once (no repeats).
+JOB_TIMEOUT, SLOW_CALL = 90.0, 20.0
+#: Basis of the pilot branch that places the amplitudes.
+PILOT_N = 24
 GRID = 81
 BEGIN = "<!-- tolerance:begin"
 END = "<!-- tolerance:end -->"
@@ -148,14 +156,46 @@ def _failure(exc):
                 message=str(exc)[:600])
 
 
+class JobTimeout(Exception):
+    """A call ran longer than JOB_TIMEOUT."""
+
+
+def _alarm(signum, frame):
+    raise JobTimeout(f"stopped after {JOB_TIMEOUT:g} s")
+
+
+def _limited(fn):
+    """``fn()`` stopped by SIGALRM after JOB_TIMEOUT seconds (JobTimeout)."""
+    import signal
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, JOB_TIMEOUT)
+    try:
+        return fn()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, old)
+
+
 def branch_end(p):
-    """Amplitude where the branch of ``p`` ends (continuum end, else its last point), and how."""
+    """Amplitude where the primary branch of ``p`` ends, and how that was found.
+
+    From the pilot ``GalerkinRod(p, PILOT_N).branch()`` (ended at the continuum
+    limit of ellipticity where the N-mode problem loses it): the continuum end;
+    else the first fold, secondary bifurcation or stability change off the
+    pitchfork (beyond it the branch is no longer the primary one); else its last point.
+    """
     import galerkin_rod as gr
-    br = gr.branch(gr.Params(*p))
+    br = _limited(lambda: gr.GalerkinRod(gr.Params(*p), PILOT_N).branch())
     cont = [e for e in br.events if e.kind == "ellipticity" and not e.discrete]
     if cont:
-        return abs(cont[0].eta), "continuum end of gr.branch (loss of ellipticity)", br.status
-    return float(np.max(np.abs(br.eta))), f"last point of gr.branch (status {br.status})", br.status
+        return abs(cont[0].eta), "continuum end (loss of ellipticity) of the pilot branch", br.status
+    k = primary_prefix(br.eta)           # events on the way out from the pitchfork only
+    special = [e for e in br.events if e.kind in ("fold", "bifurcation", "stability", "ellipticity")
+               and 0 <= e.index < k and abs(e.eta) > 1e-9 and np.isfinite(e.eta)]
+    if special:
+        e = min(special, key=lambda e: abs(e.eta))
+        return abs(e.eta), f"first {e.kind} event of the pilot branch ({br.status})", br.status
+    return float(np.max(np.abs(br.eta))), f"last point of the pilot branch ({br.status})", br.status
 
 
 # -- the jobs ---------------------------------------------------------------------------------
@@ -184,25 +224,35 @@ def job_branch(p, tol):
 def run_job(kind, p, tol, etas):
     from galerkin_rod.equilibrium import EquilibriumError
     try:
-        return job_equilibria(p, etas, tol) if kind == "equilibria" else job_branch(p, tol)
-    except (EquilibriumError, ValueError, RuntimeError) as exc:
+        return _limited(lambda: job_equilibria(p, etas, tol) if kind == "equilibria"
+                        else job_branch(p, tol))
+    except (EquilibriumError, ValueError, RuntimeError, JobTimeout) as exc:
         return _failure(exc)
 
 
 def _warm(kind, p, tol, etas):
+    """(best warm seconds, result, number of timed calls); a slow or timed-out call is timed once."""
     from _timing import best_of
-    run_job(kind, p, tol, etas)                      # warm-up
-    return best_of(lambda: run_job(kind, p, tol, etas), repeat=REPEATS, budget=0.0,
-                   max_repeat=REPEATS)
+    t = time.perf_counter()
+    res = run_job(kind, p, tol, etas)                 # warm-up
+    first = time.perf_counter() - t
+    if first > SLOW_CALL or res.get("error") == "JobTimeout":
+        return first, res, 1
+    best, res = best_of(lambda: run_job(kind, p, tol, etas), repeat=REPEATS, budget=0.0,
+                        max_repeat=REPEATS)
+    return best, res, REPEATS
 
 
 def _fresh(kind, p, tol, etas):
     """Wall time of one new process doing the job (interpreter, import, call)."""
     arg = json.dumps(dict(kind=kind, p=p, tol=tol, etas=list(etas)))
     t = time.perf_counter()
-    r = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", arg],
-                       capture_output=True, text=True, cwd=ROOT,
-                       env=dict(os.environ, PYTHONPATH=ROOT))
+    try:
+        r = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", arg],
+                           capture_output=True, text=True, cwd=ROOT,
+                           env=dict(os.environ, PYTHONPATH=ROOT), timeout=JOB_TIMEOUT + 60.0)
+    except subprocess.TimeoutExpired:
+        return dict(seconds=time.perf_counter() - t, ok=False, message="timed out")
     dt = time.perf_counter() - t
     if r.returncode != 0:
         return dict(seconds=dt, ok=False, message=r.stderr[-600:])
@@ -228,13 +278,25 @@ def reference(p, etas):
     vals, bars = np.full(etas.size, math.nan), np.full(etas.size, math.nan)
     if not keep.any():
         return vals, bars, "no amplitudes"
-    e = etas[keep]
-    order = np.argsort(np.abs(e))
-    u = np.unique(np.abs(e[order]))
-    v, b, method = continuum_sigma(gr.Params(*p), u, tol=REFERENCE_TOL, max_n=REFERENCE_MAX_N)
-    idx = np.searchsorted(u, np.abs(e))
+    u = np.unique(np.abs(etas[keep]))
+    try:
+        v, b, method = _limited(lambda: continuum_sigma(gr.Params(*p), u, tol=REFERENCE_TOL,
+                                                        max_n=REFERENCE_MAX_N))
+    except JobTimeout as exc:
+        return vals, bars, f"reference timed out ({exc})"
+    idx = np.searchsorted(u, np.abs(etas[keep]))
     vals[keep], bars[keep] = v[idx], b[idx]
     return vals, bars, method
+
+
+def primary_prefix(eta):
+    """Number of leading branch points with |eta| strictly increasing (the reference is a
+    function of eta: beyond the first turn in eta the branch is not the one it follows)."""
+    a = np.abs(np.asarray(eta, float))
+    k = 1
+    while k < a.size and a[k] > a[k - 1]:
+        k += 1
+    return k
 
 
 def _max(v):
@@ -280,7 +342,7 @@ def measure(quick):
         print(f"{case['name']}: params {p}", flush=True)
         try:
             eta_end, how, status = branch_end(p)
-        except (gr.EquilibriumError, ValueError, RuntimeError) as exc:
+        except (gr.EquilibriumError, ValueError, RuntimeError, JobTimeout) as exc:
             row["branch_failure"] = _failure(exc)
             print(f"  no branch: {exc}", flush=True)
             out.append(row)
@@ -295,14 +357,18 @@ def measure(quick):
         for tol in tols:
             run = dict(tol=tol)
             for kind in ("equilibria", "branch"):
-                warm, res = _warm(kind, p, tol, etas)
-                entry = dict(res, warm_seconds=warm)
+                warm, res, calls = _warm(kind, p, tol, etas)
+                entry = dict(res, warm_seconds=warm, warm_calls=calls)
                 if kind == "equilibria":
                     entry.update(accuracy(res, ref, bars, tol))
                 elif res.get("ok"):
-                    bref, bbars, bmethod = reference(p, res["eta"])
-                    entry.update(accuracy(res, bref, bbars, tol), reference_method=bmethod)
-                if not quick:
+                    k = primary_prefix(res["eta"])
+                    bref, bbars, bmethod = reference(p, res["eta"][:k])
+                    pad = np.full(len(res["eta"]) - k, math.nan)
+                    entry.update(accuracy(res, np.concatenate([bref, pad]),
+                                          np.concatenate([bbars, pad]), tol),
+                                 reference_method=bmethod, points_compared=k)
+                if not quick and res.get("error") != "JobTimeout":
                     entry["fresh"] = _fresh(kind, p, tol, etas)
                 run[kind] = entry
                 print(f"  tol {tol:g} {kind}: " + _line(entry), flush=True)
@@ -386,7 +452,7 @@ def readme_section(res):
          "`gr.branch(p, tol=tol)`, for the canonical case and one case per corner of the box "
          "(eps in {0.005, 1}, alpha in {0, 1}, gamma in {0.01, 1000}). *Achieved*: max over the "
          "amplitudes of |sigma - continuum sigma|; for the branch `a / b`: a over the points it "
-         "reports resolved to tol, b over all its points (the last stretch before the singular "
+         "reports resolved to tol, b over all its points up to its first turn in eta (the last stretch before the singular "
          "end carries a larger bound, `metadata['unresolved_points']`); the continuum sigma "
          "from the route named per case (`galerkin_rod.study.continuum_sigma`: the first-integral "
          "route at 1024 nodes, bar from 512). *Bound*: the largest reported `sigma_error`; "
@@ -437,7 +503,8 @@ def readme_section(res):
                            f"{_fmt(e['end_eta_error'])}")
                     unres = len(e.get("unresolved_points") or [])
                     cells.append(end + (f"; {unres} points above tol" if unres else ""))
-                cells += [_fmt(e["warm_seconds"], ".3f") + " s", fresh]
+                cells += [_fmt(e["warm_seconds"], ".3f") + " s"
+                          + (" (1 call)" if e.get("warm_calls") == 1 else ""), fresh]
             L.append("| " + " | ".join(cells) + " |")
         L.append("")
     L.append(END)
