@@ -226,8 +226,9 @@ class TruncationStudy:
             a.annotate(f"N = {nk}", (tk, ek), textcoords="offset points", xytext=(4, 4),
                        fontsize="x-small")
         floor_band(a)
+        a.margins(x=0.15)
         from matplotlib import ticker
-        a.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        a.xaxis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0), numticks=15))
         a.xaxis.set_major_formatter(ticker.LogFormatterSciNotation(labelOnlyBase=False))
         a.xaxis.set_minor_formatter(ticker.NullFormatter())
         a.set_xlabel("time per call / s (best of %d, warm)" % self.repeats)
@@ -241,6 +242,11 @@ class TruncationStudy:
             oke = np.isfinite(est)
             b.semilogy(n[oke], drawn(est)[oke], "s--", color="C1", mfc="none", gid="estimate",
                        label=f"a posteriori estimate ({self.estimate_method})")
+            miss = oke & np.isfinite(err) & ~self.covered
+            if miss.any():
+                b.semilogy(n[miss], drawn(est)[miss], "x", color="red", ms=9, mew=1.6,
+                           linestyle="none", gid="not_covered",
+                           label="estimate below the true error (does not cover)")
             floor_band(b)
             b.set_xlabel("$N$ (modes per field)")
             b.set_ylabel(f"|{name} - continuum|")

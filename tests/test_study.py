@@ -137,6 +137,9 @@ def test_discrete_ellipticity_event_converges_algebraically_to_the_continuum_lim
     ratio = st.error[0] / st.error[1]
     assert 2.0 < ratio < 4.0                     # an algebraic rate of 1-2 in N
     assert np.array_equal(st.covered, st.estimate + st.reference_error >= st.error)
+    fig, axes = st.plot()
+    marked = [ln for ln in axes[1].get_lines() if ln.get_gid() == "not_covered"]
+    assert len(marked) == (0 if st.covered.all() else 1)
 
 
 # ------------------------------------------------------------------ the figure
