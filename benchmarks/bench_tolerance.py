@@ -14,8 +14,9 @@ truncated surface:
   case's primary branch (:func:`branch_end`: the continuum end of the pilot
   ``GalerkinRod(p, 24).branch()``, else its first fold, secondary bifurcation
   or stability change), i.e. well inside it;
-* every call is stopped after ``JOB_TIMEOUT`` (90 s) and recorded as a
-  timeout; a call slower than 20 s is timed once;
+* every call is stopped after ``JOB_TIMEOUT`` (40 s) and recorded as a
+  timeout (a tighter tol of the same call is then not tried: it costs at
+  least as much); a call slower than 15 s is timed once;
 * for each ``tol``: ``gr.equilibria(p, etas, tol=tol)`` and
   ``gr.branch(p, tol=tol)``; recorded: the chosen ``n_modes``, the reported
   bounds (``sigma_error``), the achieved error against an independent route
@@ -75,7 +76,7 @@ REFERENCE_TOL, REFERENCE_MAX_N = 1e-12, 256
 REPEATS = 3
 #: A call that takes longer is stopped and recorded as a timeout (SIGALRM); a call longer than
 #: SLOW_CALL is timed once (no repeats).
-JOB_TIMEOUT, SLOW_CALL = 90.0, 20.0
+JOB_TIMEOUT, SLOW_CALL = 40.0, 15.0
 #: Basis of the pilot branch that places the amplitudes.
 PILOT_N = 24
 GRID = 81
@@ -354,10 +355,18 @@ def measure(quick):
         row.update(reference=dict(sigma=ref, bar=bars, method=method,
                                   seconds=time.perf_counter() - t))
         print(f"  etas {etas}; reference: {method}", flush=True)
+        timed_out = set()
         for tol in tols:
             run = dict(tol=tol)
             for kind in ("equilibria", "branch"):
+                if kind in timed_out:
+                    run[kind] = dict(ok=False, error="JobTimeout", status="skipped",
+                                     message="not tried: a looser tol timed out",
+                                     warm_seconds=math.nan)
+                    continue
                 warm, res, calls = _warm(kind, p, tol, etas)
+                if res.get("error") == "JobTimeout":
+                    timed_out.add(kind)
                 entry = dict(res, warm_seconds=warm, warm_calls=calls)
                 if kind == "equilibria":
                     entry.update(accuracy(res, ref, bars, tol))
