@@ -22,7 +22,7 @@ truncated surface:
   bounds (``sigma_error``), the achieved error against an independent route
   (:func:`galerkin_rod.study.continuum_sigma`: the first-integral route at
   1024 nodes, its bar from 512 nodes, or where it fails
-  ``resolved_equilibria`` at tol 1e-12 on up to 256 modes: each JSON row says
+  ``resolved_equilibria`` at tol 2e-12 on up to 256 modes: each JSON row says
   which), whether the bounds cover the achieved error (``error <= bound +
   reference bar``), whether they meet ``tol``, and the time: warm (best of
   3 in this process after a warm-up call) and fresh (one new Python process:
@@ -72,7 +72,8 @@ CANONICAL = (0.1, 0.2, 5.0)
 CORNERS = tuple(itertools.product((0.005, 1.0), (0.0, 1.0), (0.01, 1000.0)))
 SIGMA_C_MAX = 0.9
 ETA_FRACTIONS = (0.25, 0.5, 0.75)
-REFERENCE_TOL, REFERENCE_MAX_N = 1e-12, 256
+#: (sigma_floor makes every estimate >= 1e-12: a tol of 1e-12 is never reached)
+REFERENCE_TOL, REFERENCE_MAX_N = 2e-12, 256
 REPEATS = 3
 #: A call that takes longer is stopped and recorded as a timeout (SIGALRM); a call longer than
 #: SLOW_CALL is timed once (no repeats).
