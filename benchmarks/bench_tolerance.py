@@ -419,7 +419,8 @@ def plot(res, path):
         for kind, style in (("equilibria", "o-"), ("branch", "s--")):
             t = np.array([r["tol"] for r in runs], float)
             ok = [r[kind].get("ok", False) for r in runs]
-            err = np.array([_num(r[kind].get("achieved_max", math.nan)) if o else math.nan
+            key = "achieved_max" if kind == "equilibria" else "achieved_max_within_tol"
+            err = np.array([_num(r[kind].get(key, math.nan)) if o else math.nan
                             for r, o in zip(runs, ok)])
             sec = np.array([_num(r[kind]["warm_seconds"]) for r in runs])
             lab = f"{case['name']} {tuple(case['params'])}" if kind == "equilibria" else None
@@ -432,7 +433,8 @@ def plot(res, path):
     a.loglog(tols, tols, ":", color="k", label="achieved = requested")
     a.set_xlabel("requested tol (in $\\sigma$)")
     a.set_ylabel("achieved max $|\\sigma - \\sigma_{\\mathrm{continuum}}|$")
-    a.set_title("accuracy (filled: gr.equilibria at 3 amplitudes; open: gr.branch points)",
+    a.set_title("accuracy (filled: gr.equilibria at 3 amplitudes; open: gr.branch points it "
+                "reports resolved to tol)",
                 fontsize="small", loc="left")
     b.set_xlabel("requested tol (in $\\sigma$)")
     b.set_ylabel("warm time per call / s (best of 3)")
@@ -482,7 +484,7 @@ def readme_section(res):
         ref = case["reference"]
         L.append(f"Amplitudes {case['etas']} (end of the branch {_fmt(case['eta_end'], '.6g')}, "
                  f"{case['eta_end_from']}); reference: {ref['method'][:300]} "
-                 f"(bar <= {_fmt(np.nanmax(np.array(ref['bar'], float)) if ref['bar'] else math.nan)}).")
+                 f"(bar <= {_fmt(_max(ref['bar']) if ref['bar'] else math.nan)}).")
         L += ["", "| tol | equilibria: achieved | bound | covered | N | warm | fresh "
               "| branch: achieved a / b | bound a / b | covered | N | status, end eta +- err "
               "| warm | fresh |",
@@ -507,12 +509,17 @@ def readme_section(res):
                               f"{_fmt(e.get('bound_max_within_tol'))} / {_fmt(e.get('bound_max'))}"]
                 else:
                     cells += [_fmt(e.get("achieved_max")), _fmt(e.get("bound_max"))]
-                cells += ["yes" if e.get("all_covered") else "**no**", n]
+                if not math.isfinite(_num(e.get("achieved_max", math.nan))):
+                    verdict = "n/a: no reference"
+                else:
+                    verdict = "yes" if e.get("all_covered") else "**no**"
+                cells += [verdict, n]
                 if kind == "branch":
                     end = (f"{e['status']}, {_fmt(e['end_eta'], '.7f')} +- "
                            f"{_fmt(e['end_eta_error'])}")
                     unres = len(e.get("unresolved_points") or [])
-                    cells.append(end + (f"; {unres} points above tol" if unres else ""))
+                    cells.append(end + (f"; {unres} point{'s' if unres > 1 else ''} above tol"
+                                        if unres else ""))
                 cells += [_fmt(e["warm_seconds"], ".3f") + " s"
                           + (" (1 call)" if e.get("warm_calls") == 1 else ""), fresh]
             L.append("| " + " | ".join(cells) + " |")
