@@ -254,6 +254,9 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
     if not isinstance(params, Params):
         raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
     tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
+    if not tol > sigma_floor(0.0):
+        raise ValueError(f"tol = {tol!r} is outside the allowed range ({sigma_floor(0.0):.3g}, inf): "
+                         "no bound can fall below the rounding floor of sigma (sigma_floor)")
     etas = check_etas(etas)
     levels = [n for n in LEVELS if n <= max_n]
     if len(levels) < 3:

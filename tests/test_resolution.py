@@ -256,3 +256,8 @@ def test_fixed_basis_state_past_the_continuum_end_is_refused():
     q = rod.equilibrium(0.1165)
     assert 0 < q.sigma_error < 1e-3
     assert rod.equilibrium(0.117, check=False).sigma_error == math.inf
+
+
+def test_tolerance_below_the_rounding_floor_is_refused():
+    with pytest.raises(ValueError, match="rounding floor"):
+        gr.equilibria(CANONICAL, [0.05], tol=1e-12)
