@@ -57,3 +57,19 @@ def finish(fig, path, claims):
     fig.savefig(path, dpi=120)
     for row in claims:
         print(row)
+
+
+def load_results(name):
+    """The saved ``results/<name>.json`` as a dict (what the script's ``plot`` drew from)."""
+    with open(OUT / f"{name}.json") as fh:
+        return json.load(fh)
+
+
+def plot_only(name, plot):
+    """With ``--plot-only`` on the command line, redraw ``results/<name>.png`` from the saved
+    JSON by ``plot(res, claims)`` without recomputing anything; return whether it did."""
+    if "--plot-only" not in sys.argv[1:]:
+        return False
+    res = load_results(name)
+    plot(res, res.get("claims", []))
+    return True

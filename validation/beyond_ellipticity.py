@@ -39,7 +39,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import claim, figure, finish, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.equilibrium import EquilibriumError  # noqa: E402
@@ -298,4 +298,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if not plot_only("beyond_ellipticity", plot):
+        main()

@@ -42,7 +42,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
-from _claims import claim, figure, finish, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 
 from galerkin_rod import Params  # noqa: E402
 from galerkin_rod.equilibrium import EquilibriumError  # noqa: E402
@@ -243,4 +243,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if not plot_only("branch_convergence", plot):
+        main()

@@ -61,7 +61,7 @@ import math  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import ROOT, claim, figure, finish, write  # noqa: E402
+from _claims import ROOT, claim, figure, finish, plot_only, write  # noqa: E402
 from scipy.optimize import curve_fit  # noqa: E402
 
 import galerkin_rod as gr  # noqa: E402
@@ -580,4 +580,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if not plot_only("continuum_end", plot):
+        main()

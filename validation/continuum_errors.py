@@ -36,7 +36,7 @@ import math  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import claim, figure, finish, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 
 import galerkin_rod as gr  # noqa: E402
 from galerkin_rod import CANONICAL, Params  # noqa: E402
@@ -293,4 +293,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if not plot_only("continuum_errors", plot):
+        main()

@@ -37,7 +37,7 @@ import itertools  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import claim, figure, finish, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
@@ -187,4 +187,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if not plot_only("paper_marked_points", plot):
+        main()

@@ -31,7 +31,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import claim, figure, finish, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
 from galerkin_rod import CANONICAL  # noqa: E402
@@ -196,4 +196,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if not plot_only("surfaces_compare", plot):
+        main()
