@@ -176,26 +176,33 @@ def study(name):
 
 def plot(res, claims):
     plt, path = figure("branch_convergence")
-    fig, ax = plt.subplots(2, 3, figsize=(17, 9))
+    fig, ax = plt.subplots(2, 3, figsize=(17, 9.5))
     for i, (name, r) in enumerate(res["cases"].items()):
         for key in r["summary"]:
             pts = [(row["n_modes"], row[key]["sigma_error_vs_first_integrals"],
                     row[key]["field_error_vs_first_integrals"]) for row in r["rows"] if "sigma" in row.get(key, {})]
             n, es, ef = np.array(pts).T
-            ax[i, 0].semilogy(n, np.maximum(es, 1e-16), "o-", ms=3, label=f"eta = {key}")
-            ax[i, 1].semilogy(n, np.maximum(ef, 1e-16), "o-", ms=3, label=f"eta = {key}")
-        ax[i, 0].axhline(TARGET, color="k", lw=0.8, ls=":")
-        ax[i, 0].set_title(f"{name} {tuple(r['params'].values())}: |sigma_N - sigma_FI|")
-        ax[i, 1].set_title("max |(xi, theta)_N - (xi, theta)_FI|")
+            ax[i, 0].semilogy(n, np.maximum(es, 1e-16), "o-", ms=3, label=rf"$\eta = {key}$")
+            ax[i, 1].semilogy(n, np.maximum(ef, 1e-16), "o-", ms=3, label=rf"$\eta = {key}$")
+        ax[i, 0].axhline(TARGET, color="k", lw=0.8, ls=":", label=f"target {TARGET:.0e}")
+        p = r["params"]
+        ax[i, 0].set_title(rf"{name} ($\varepsilon = {p['eps']:g}$, $\alpha = {p['alpha']:g}$, "
+                           rf"$\gamma = {p['gamma']:g}$): $|\sigma_N - \sigma_{{FI}}|$")
+        ax[i, 1].set_title(r"$\max\,|(\xi, \vartheta)_N - (\xi, \vartheta)_{FI}|$")
+        marks = "osd^v<>"
         for k, st in enumerate(r["stability"]):
             eta, nn = np.array(st["eta"]), np.array(st["n_negative"])
-            ax[i, 2].step(eta, nn + 0.04 * k, where="post", label=f"N = {st['n_modes']}")
+            ax[i, 2].plot(eta, nn, marks[k % len(marks)], ms=9 - 1.5 * k, mfc="none", color=f"C{k}",
+                          label=f"N = {st['n_modes']}")
             if st["ellipticity_eta"]:
                 ax[i, 2].axvline(st["ellipticity_eta"], lw=0.5, color=f"C{k}", ls="--")
-        ax[i, 2].set_title("n_negative along branch() (offset per N); dashed: ellipticity event")
-        ax[i, 2].set_xlabel("eta")
+        ax[i, 2].plot([], [], "k--", lw=0.5, label="ellipticity event")
+        ax[i, 2].set_title("negative eigenvalues of the Hessian along branch()")
+        ax[i, 2].set_xlabel(r"$\eta$")
+        ax[i, 2].set_ylabel("number of negative eigenvalues")
+        ax[i, 2].yaxis.get_major_locator().set_params(integer=True)
         for a in ax[i, :2]:
-            a.set_xlabel("n_modes")
+            a.set_xlabel("N (Galerkin modes)")
         for a in ax[i]:
             a.grid(True, which="both", alpha=0.3)
             a.legend(fontsize=7)
