@@ -212,40 +212,47 @@ def convergence(rows, crease, ell):
 
 
 def plot(res, claims):
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
     plt, path = figure("events_continuum")
     fig, ax = plt.subplots(1, 3, figsize=(17, 4.8))
     n = np.array([r["n_modes"] for r in res["discrete"]], dtype=float)
     cv = res["convergence"]
-    ax[0].loglog(n, np.abs(cv["ellipticity_eta_error"]), "o-", label="ellipticity: eta_N - eta_e")
-    ax[0].loglog(n, np.abs(cv["ellipticity_sigma_error"]), "s-", label="ellipticity: |sigma_N - sigma_e|")
+    ax[0].loglog(n, np.abs(cv["ellipticity_eta_error"]), "o-", label=r"ellipticity: $\eta_N - \eta_e$")
+    ax[0].loglog(n, np.abs(cv["ellipticity_sigma_error"]), "s-", label=r"ellipticity: $|\sigma_N - \sigma_e|$")
     f = cv["power_fit_eta_N>=24"]
-    ax[0].loglog(n, f["C"] * n ** (-f["p"]), "k:", label=f"fit C N^-{f['p']:.2f}")
-    ax[0].loglog(n, np.maximum(cv["crease_eta_error"], 1e-16), "^-", label="crease: |eta_N - eta_crease|")
-    ax[0].set_xlabel("n_modes")
+    ax[0].loglog(n, f["C"] * n ** (-f["p"]), "k:", label=rf"fit $C\,N^{{-{f['p']:.2f}}}$")
+    ax[0].loglog(n, np.maximum(cv["crease_eta_error"], 1e-16), "^-",
+                 label=r"crease: $|\eta_N - \eta_{crease}|$")
+    ax[0].set_xlabel("N (Galerkin modes)")
+    ax[0].set_xticks([16, 32, 64, 128])
+    ax[0].xaxis.set_major_formatter(ScalarFormatter())
+    ax[0].xaxis.set_minor_formatter(NullFormatter())
     ax[0].set_title("discrete events vs continuum (first integrals)")
+    e_lib = res["continuum"]["library_end"]["eta"]
     runs = res["continuum"]["ellipticity"]["runs"]
     for r in runs:
-        ax[1].plot(r["grid_eta"], r["grid_margin2"], "o", ms=3, label=f"first integrals, {r['n_nodes']} nodes")
+        ax[1].plot((e_lib - np.array(r["grid_eta"])) * 1e6, r["grid_margin2"], "o", ms=3,
+                   label=f"first integrals, {r['n_nodes']} nodes")
     e = res["continuum"]["ellipticity"]["eta"]
     r = runs[-1]
     c = r["grid_eta"][-1]
     t = np.linspace(r["grid_eta"][0], e, 50)
-    ax[1].plot(t, np.polyval(np.polyfit(np.array(r["grid_eta"]) - c, r["grid_margin2"], 2), t - c), "k:",
-               lw=0.8, label="quadratic fit (1024 nodes)")
-    ax[1].axvline(e, color="k", lw=0.8, ls=":", label=f"older polynomial fit {e:.7f}")
-    e = res["continuum"]["library_end"]["eta"]
-    ax[1].axvline(e, color="k", lw=0.8, label=f"eta_e = {e:.7f} (branch())")
+    ax[1].plot((e_lib - t) * 1e6, np.polyval(np.polyfit(np.array(r["grid_eta"]) - c, r["grid_margin2"], 2), t - c),
+               "k:", lw=0.8, label="quadratic fit (1024 nodes)")
+    ax[1].axvline((e_lib - e) * 1e6, color="gray", lw=1.2, ls="--", label=rf"older polynomial fit $\eta = {e:.7f}$")
+    ax[1].axvline(0, color="k", lw=0.8, label=rf"$\eta_e = {e_lib:.7f}$ (branch())")
     ax[1].axhline(0, color="gray", lw=0.5)
-    ax[1].set_xlabel("eta")
-    ax[1].set_ylabel("(Legendre margin)^2")
-    ax[1].set_title("m^2 vanishes at the continuum limit (with a delta log delta bend)")
+    ax[1].set_xlabel(r"$(\eta_e - \eta) \times 10^{6}$")
+    ax[1].set_ylabel(r"$m^2$ (squared Legendre margin)")
+    ax[1].set_title(r"$m^2$ vanishes at the continuum limit (with a $\delta \log \delta$ bend)")
     for k, m in res["margins"].items():
         ax[2].plot(m["eta"], m["margin"], ".-", label=f"Galerkin N = {k}")
-    ax[2].axvline(e, color="k", lw=0.8, label="continuum eta_e")
+    ax[2].axvline(e_lib, color="k", lw=0.8, label=r"continuum $\eta_e$")
     ax[2].axhline(0, color="gray", lw=0.5)
-    ax[2].set_xlabel("eta")
+    ax[2].set_xlabel(r"$\eta$")
+    ax[2].set_ylabel("Legendre margin")
     ax[2].set_xlim(0.10, 0.12)
-    ax[2].set_title("N-mode Legendre margin along branch() (cut at the continuum end)")
+    ax[2].set_title("N-mode Legendre margin along branch()\n(cut at the continuum end)")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=7)
