@@ -241,30 +241,34 @@ def plot(res, claims):
     plt, path = figure("beyond_ellipticity")
     fig, ax = plt.subplots(1, 3, figsize=(17, 4.8))
     for t in res["traces"]:
-        ax[0].plot(t["eta"], t["sigma"], ".-", ms=2, lw=0.8, label=f"N = {t['n_modes']}")
-    ax[0].plot([ETA_E], [SIGMA_E], "k*", ms=10, label="continuum limit")
-    ax[0].set_xlabel("eta")
-    ax[0].set_ylabel("sigma")
+        ax[0].plot(t["sigma"], t["eta"], ".-", ms=2, lw=0.8, label=f"N = {t['n_modes']}")
+    ax[0].plot([SIGMA_E], [ETA_E], "k*", ms=10, label="continuum limit")
+    ax[0].set_xlabel(r"$\sigma$")
+    ax[0].set_ylabel(r"$\eta$")
     ax[0].set_title("branch(stop_at=()): spurious continuation past ellipticity")
     for t in res["traces"]:
         if t["n_modes"] >= 32:
-            ax[1].plot(t["eta"], t["sigma"], ".-", ms=3, lw=0.8, label=f"N = {t['n_modes']}")
-            ax[1].plot([t["ellipticity_eta"]], [t["ellipticity_sigma"]], "kx")
-    ax[1].plot([ETA_E], [SIGMA_E], "k*", ms=10)
+            ax[1].plot((np.array(t["sigma"]) - SIGMA_E) * 1e3, (np.array(t["eta"]) - ETA_E) * 1e3, ".-", ms=3,
+                       lw=0.8, label=f"N = {t['n_modes']}")
+            ax[1].plot([(t["ellipticity_sigma"] - SIGMA_E) * 1e3], [(t["ellipticity_eta"] - ETA_E) * 1e3], "kx")
+    ax[1].plot([], [], "kx", label="discrete ellipticity event")
+    ax[1].plot([0], [0], "k*", ms=10, label="continuum limit")
     co = res["collocation"]
-    ax[1].plot([co["last_converged_eta"]], [co["sigma_at_last_converged"]], "bs", mfc="none", ms=8,
-               label="last solve_bvp solution")
-    ax[1].set_xlim(0.1160, 0.1180)
-    ax[1].set_ylim(0.2435, 0.2465)
-    ax[1].set_xlabel("eta")
-    ax[1].set_title("zoom: x = discrete ellipticity event, * = continuum limit")
+    ax[1].plot([(co["sigma_at_last_converged"] - SIGMA_E) * 1e3], [(co["last_converged_eta"] - ETA_E) * 1e3],
+               "bs", mfc="none", ms=8, label="last solve_bvp solution")
+    ax[1].set_ylim((0.1160 - ETA_E) * 1e3, (0.1180 - ETA_E) * 1e3)
+    ax[1].set_xlim((0.2435 - SIGMA_E) * 1e3, (0.2465 - SIGMA_E) * 1e3)
+    ax[1].set_xlabel(r"$(\sigma - \sigma_e) \times 10^{3}$")
+    ax[1].set_ylabel(r"$(\eta - \eta_e) \times 10^{3}$")
+    ax[1].set_title(rf"zoom at the continuum limit ($\sigma_e = {SIGMA_E:.5f}$, $\eta_e = {ETA_E:.5f}$)")
     g = res["singular_growth"]["rows"]
     d = [ETA_E - r["eta"] for r in g]
     ax[2].loglog(d, [r["inverse_margin"] for r in g], "o-", label="1 / Legendre margin (first integrals)")
-    ax[2].loglog(d, [r["max_jacobian_norm"] for r in g], "s-", label="max ||d(mu'', theta'')/d(mu, mu', theta')||")
-    ax[2].loglog(d, [r["max_abs_second_derivatives"] for r in g], "^-", label="max |(mu'', theta'')|")
-    ax[2].loglog(d, 20 * np.array(d) ** -0.5, "k:", label="(eta_e - eta)^-1/2")
-    ax[2].set_xlabel("eta_e - eta")
+    ax[2].loglog(d, [r["max_jacobian_norm"] for r in g], "s-",
+                 label=r"$\max\,\|\partial(\mu'', \vartheta'')/\partial(\mu, \mu', \vartheta')\|$")
+    ax[2].loglog(d, [r["max_abs_second_derivatives"] for r in g], "^-", label=r"$\max\,|(\mu'', \vartheta'')|$")
+    ax[2].loglog(d, 20 * np.array(d) ** -0.5, "k:", label=r"$(\eta_e - \eta)^{-1/2}$")
+    ax[2].set_xlabel(r"$\eta_e - \eta$")
     ax[2].set_title("first-order system at the end point (first integrals)")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
