@@ -142,19 +142,29 @@ def make_claims(res):
     ]
 
 
+_BRANCH_WORDS = {"smooth_truncated": "truncated surface, N = 64 (to the continuum end)",
+                 "exact_surface": "exact surface, N = 32 (to the crease)",
+                 "spurious_past_ellipticity_N12": "truncated, N = 12, past ellipticity (spurious)",
+                 "spurious_past_ellipticity_N16": "truncated, N = 16, past ellipticity (spurious)"}
+_MEASURE_WORDS = {"max_abs_theta": r"$\max\,|\vartheta|$",
+                  "L2_u": r"$\|u\|_{L^2} = \|(\xi, \vartheta)\|_{L^2}$",
+                  "auto_L2_xi_state": r"$\|(\xi, \xi', \vartheta, \vartheta')\|_{L^2}$ (AUTO's norm)"}
+
+
 def plot(res, claims):
     plt, path = figure("paper_marked_points")
     fig, ax = plt.subplots(1, 3, figsize=(17, 4.8))
     for j, yk in enumerate(("max_abs_theta", "L2_u", "auto_L2_xi_state")):
         for name, b in res["branches"].items():
             c = b["curves"]
-            ax[j].plot(c["sigma"], c[yk], ".-", ms=2, lw=0.8, label=name)
-        for label, (px, py) in res["paper_points"].items():
-            ax[j].plot([px], [py], "r*", ms=10)
-            ax[j].annotate(label, (px, py))
-        ax[j].set_xlabel("sigma (eq. (wtot) units)")
-        ax[j].set_ylabel(yk)
-        ax[j].set_title(f"paper's points (red) read as (sigma, {yk})")
+            ax[j].plot(c["sigma"], c[yk], ".-", ms=2, lw=0.8, label=_BRANCH_WORDS.get(name, name))
+        for k, (label, (px, py)) in enumerate(res["paper_points"].items()):
+            ax[j].plot([px], [py], "r*", ms=10, label="paper's marked points" if k == 0 else None)
+            ax[j].annotate(label, (px, py), xytext=(6, 4), textcoords="offset points", color="r",
+                           fontweight="bold")
+        ax[j].set_xlabel(r"$\sigma$ (eq. (wtot) units)")
+        ax[j].set_ylabel(_MEASURE_WORDS[yk])
+        ax[j].set_title(r"paper's points A, B read as $\sigma$ against " + _MEASURE_WORDS[yk].split(" (")[0])
         ax[j].grid(True, alpha=0.3)
         ax[j].legend(fontsize=7)
     finish(fig, path, claims)
