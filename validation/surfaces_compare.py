@@ -145,26 +145,30 @@ def make_claims(res):
 
 def plot(res, claims):
     plt, path = figure("surfaces_compare")
-    fig, ax = plt.subplots(1, 2, figsize=(13, 4.8))
+    fig, ax = plt.subplots(1, 2, figsize=(13, 5.2))
     for name, b in res["branches"].items():
         eta, sig = np.array(b["eta"]), np.array(b["sigma"])
+        col = "C0" if name == "exact" else "C3"
         for sgn in (1, -1):
-            ax[0].plot(sgn * eta, sig, "-" if name == "exact" else "--", color="C0" if name == "exact" else "C3",
-                       label=f"{name} surface (beta2 = {b['beta2']:.2f})" if sgn == 1 else None)
+            ax[0].plot(sig, sgn * eta, "-", color=col,
+                       label=rf"{name} surface ($\beta_2 = {b['beta2']:.2f}$)" if sgn == 1 else None)
         for e in b["events"]:
             if e["kind"] in ("crease", "ellipticity"):
-                ax[0].plot([e["eta"], -e["eta"]], [e["sigma"]] * 2, "o" if e["kind"] == "crease" else "x",
+                ax[0].plot([e["sigma"]] * 2, [e["eta"], -e["eta"]], "o" if e["kind"] == "crease" else "x",
                            color="k", ms=5)
-    ax[0].set_xlabel("eta")
-    ax[0].set_ylabel("sigma")
-    ax[0].set_title(f"bifurcated branches, N = {N} (o crease, x ellipticity); stable: exact, unstable: truncated")
+    ax[0].plot([], [], "ko", ms=5, label="crease event")
+    ax[0].plot([], [], "kx", ms=5, label="ellipticity event")
+    ax[0].set_xlabel(r"$\sigma$")
+    ax[0].set_ylabel(r"$\eta$")
+    ax[0].set_title(f"bifurcated branches, N = {N}\n(exact surface: stable; truncated: unstable)")
     g = res["difference"]["grid"]
     e = np.array([r["eta"] for r in g])
-    ax[1].loglog(e, [r["sigma_difference"] for r in g], "o-", label="|sigma_exact - sigma_trunc|")
-    ax[1].loglog(e, res["difference"]["pitchfork_coefficient"] * e ** 2, "k:", label="|beta2_e - beta2_t| eta^2 / 2")
-    for lev in LEVELS:
-        ax[1].axhline(lev, color="gray", lw=0.5)
-    ax[1].set_xlabel("eta")
+    ax[1].loglog(e, [r["sigma_difference"] for r in g], "o-", label=r"$|\sigma_{exact} - \sigma_{trunc}|$")
+    ax[1].loglog(e, res["difference"]["pitchfork_coefficient"] * e ** 2, "k:",
+                 label=r"$|\beta_{2,e} - \beta_{2,t}|\,\eta^2 / 2$")
+    for k, lev in enumerate(LEVELS):
+        ax[1].axhline(lev, color="gray", lw=0.5, label="levels tabulated in the JSON" if k == 0 else None)
+    ax[1].set_xlabel(r"$\eta$")
     ax[1].set_title("how far the truncation holds")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
