@@ -40,14 +40,22 @@ def main():
                        sigma_t_const_eq=k.sigma_t_const_eq, ratio_formula=k.ratio_paper_formula,
                        ratio_exact_canonical=k.ratio_exact, gamma=gam, ratio_exact=exact), claims)
     plt, path = figure("kras")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for key, r in exact.items():
-        ax.semilogx(gam, r, label=f"exact, {key}, alpha = 0.2")
-    ax.axhline(k.ratio_paper_formula, color="k", ls="--", label="chi^3 7.14/5.92 = 2.65")
-    ax.axhline(2.62, color="gray", ls=":", label="printed 2.62")
-    ax.set_xlabel("gamma of the healthy tissue")
-    ax.set_ylabel("(alpha1+alpha2)^h / (alpha1+alpha2)^t")
-    ax.legend(fontsize="small")
+    from galerkin_rod.plotting import math_label
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax in axes:
+        for key, r in exact.items():
+            ax.semilogx(gam, r, label=f"exact, {math_label(key.replace('=', ' = '))}, $\\alpha = 0.2$")
+        ax.axhline(k.ratio_paper_formula, color="k", ls="--",
+                   label=rf"$\chi^3\ 7.14/5.92 = {k.ratio_paper_formula:.3f}$")
+        ax.axhline(2.62, color="m", ls=":", lw=1.5, label="printed 2.62")
+        ax.plot([gr.CANONICAL.gamma], [k.ratio_exact], "k*", ms=9,
+                label=rf"canonical healthy tissue (exact {k.ratio_exact:.3f})")
+        ax.set_xlabel(r"$\gamma$ of the healthy tissue")
+        ax.set_ylabel(r"$(\alpha_1+\alpha_2)^h / (\alpha_1+\alpha_2)^t$")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[1].set_ylim(2.55, 2.75)
+    axes[1].set_title("zoom: the 2.65 and 2.62 lines")
+    axes[0].legend(fontsize="small")
     finish(fig, path, claims)
 
 

@@ -52,22 +52,23 @@ def main():
                            table1_worst_rel_error=worst_table1, scan_size=n_scan,
                            scan_not_single_root=multiple), claims)
     plt, path = figure("mu0_root")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    from galerkin_rod.plotting import math_label
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4))
     m = np.linspace(0, 6, 400)
     for gamma in (0.0, 1.0, 5.0, 20.0):
-        a1.plot(m, g(m, 0.1, 0.2, gamma), label=f"gamma = {gamma}")
+        a1.plot(m, g(m, 0.1, 0.2, gamma), label=rf"$\gamma = {gamma}$")
         a1.plot([float(gr.mu0(0.1, 0.2, gamma))], [0], "ko", ms=3)
     a1.axhline(0, color="k", lw=0.5)
     a1.set_ylim(-200, 200)
-    a1.set_xlabel("mu0")
-    a1.set_ylabel("g(mu0)")
-    a1.set_title("eq. (mu0), eps = 0.1, alpha = 0.2")
+    a1.set_xlabel(r"$\mu_0$")
+    a1.set_ylabel(r"$g(\mu_0)$")
+    a1.set_title(r"eq. (mu0), $\varepsilon = 0.1$, $\alpha = 0.2$")
     a1.legend(fontsize="small")
     for k, e in errs.items():
-        a2.loglog(gam, e, label=k)
-    a2.set_xlabel("gamma")
+        a2.loglog(gam, e, label=math_label(k.replace(",", ", ").replace("=", " = ")))
+    a2.set_xlabel(r"$\gamma$")
     a2.set_ylabel("relative error of eq. (approx_mu0)")
-    a2.legend(fontsize="x-small")
+    a2.legend(fontsize="x-small", loc="center left", bbox_to_anchor=(1.02, 0.5))
     finish(fig, path, claims)
 
 
