@@ -173,33 +173,34 @@ def plot(res, path):
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.5))
     st = res["straight_state"]["rows"]
     ax[0].semilogy([r["n_modes"] for r in st], [max(r["sigma_c_rel_error"], floor) for r in st],
-                   "o-", label="sigma_c (pencil)")
+                   "o-", label=r"$\sigma_c$ (pencil)")
     ax[0].semilogy([r["n_modes"] for r in st if "beta2" in r],
                    [max(r["beta2_rel_error"], floor) for r in st if "beta2" in r], "s-",
-                   label="beta''(0) (reduction)")
-    ax[0].set_title("straight state: exact for n_modes >= 1 / >= 2")
+                   label=r"$\beta''(0)$ (reduction)")
+    ax[0].set_title(r"straight state: exact for $N \geq 1$ / $N \geq 2$")
     four = res["secsol"]["fourier"]
     leg = res["secsol"]["legendre"]
     ax[1].loglog([r["n_modes"] for r in four], [r["rel_error"][0] for r in four], "o-",
-                 label="secsol #1, Fourier pencil (x = n_modes)")
+                 label="secsol #1, Fourier pencil (x = N)")
     ax[1].loglog([r["n_modes"] for r in four], [r["rel_error"][1] for r in four], "o--",
                  label="secsol #2, Fourier pencil")
     ax[1].loglog([r["n_basis"] for r in leg], [max(max(r["secsol_rel_error"]), floor) for r in leg],
                  "s-", label="secsol #1-2, Legendre pencil (x = n_basis)")
     ax[1].loglog([r["n_basis"] for r in leg], [max(max(r["2kpi_rel_error"]), floor) for r in leg],
-                 "^-", label="2kpi #1-2, Legendre pencil")
+                 "^-", label=r"$2k\pi$ #1-2, Legendre pencil")
     ax[1].set_title("straight-state spectrum")
     br = res["branch"]["rows"]
     for key in (f"{e:.3f}" for e in ETAS):
         pts = [(r["n_modes"], max(r[key]["sigma_abs_error"], floor)) for r in br if key in r]
         if pts:
-            ax[2].semilogy(*zip(*pts), "o-", label=f"eta = {key}")
-    ax[2].set_title(f"primary branch: error of sigma(eta) vs n_modes = {N_BRANCH_REF}")
+            ax[2].semilogy(*zip(*pts), "o-", label=rf"$\eta = {key}$")
+    ax[2].set_title(rf"primary branch: error of $\sigma(\eta)$ vs N = {N_BRANCH_REF}")
     for a in ax:
-        a.set_xlabel("n_modes (or n_basis)")
+        a.set_xlabel("N (Galerkin modes) or n_basis")
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=8)
-    ax[0].set_ylabel("error")
+    ax[1].legend(fontsize=7.5, loc="center left", bbox_to_anchor=(0.42, 0.42))
+    ax[0].set_ylabel("relative error (panels 1-2), absolute (panel 3)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
@@ -239,4 +240,6 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    from _claims import plot_only
+    if not plot_only("convergence_modes", lambda res, claims: plot(res, OUT / "convergence_modes.png")):
+        main()
