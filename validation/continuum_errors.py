@@ -265,12 +265,12 @@ def plot(res, claims):
                    "s", mfc="none", label="branch points N = 16: bound")
     ax[0].semilogy([x["eta"] for x in pts if "covers" in x],
                    [max(x["true_error"], 1e-16) for x in pts if "covers" in x], "+", label="... true error")
-    ax[0].set_xlabel("eta")
-    ax[0].set_title("continuum error bounds of sigma vs first integrals")
+    ax[0].set_xlabel(r"$\eta$")
+    ax[0].set_title(r"continuum error bounds of $\sigma$ vs first integrals")
     for r in res["estimate_failures"]["near_end"]:
-        ax[1].loglog(r["n_modes"], r["true_error"], "o-", label=f"eta = {r['eta']}: |sigma_N - sigma|")
+        ax[1].loglog(r["n_modes"], r["true_error"], "o-", label=rf"$\eta = {r['eta']}$: $|\sigma_N - \sigma|$")
         ax[1].loglog(r["n_modes"][1:-1], r["bound_of_middle"], "k+", ms=8)
-    ax[1].set_xlabel("n_modes")
+    ax[1].set_xlabel("N (Galerkin modes)")
     ax[1].set_title("near the singular end: algebraic convergence (+: bounds)")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
