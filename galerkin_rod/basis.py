@@ -72,8 +72,18 @@ def _fftw():
     return _FFTW or None
 
 
-def fft_backend():
-    """Name of the FFT library in use: ``"pyfftw"`` or ``"scipy"`` (fallback)."""
+#: Transforms of fewer values (``rows * n``) than this run on scipy.fft's own pocketfft:
+#: there pyfftw is no faster (10 x 200: 8.5 us scipy, 11 us pyfftw; 60 x 256: 27 us both),
+#: and importing it costs 0.27 s (it imports dask.array), more than a whole default call.
+#: From 200 x 512 on pyfftw is 7-30 % faster (measured on this machine, 2026-12-16).
+PYFFTW_MIN_VALUES = 100_000
+
+
+def fft_backend(values=None):
+    """Name of the FFT library a transform of ``values`` numbers uses: ``"pyfftw"`` or
+    ``"scipy"`` (below :data:`PYFFTW_MIN_VALUES`, or without pyfftw)."""
+    if values is not None and values < PYFFTW_MIN_VALUES:
+        return "scipy"
     return "pyfftw" if _fftw() is not None else "scipy"
 
 
@@ -88,14 +98,15 @@ class RealFFT:
 
     The transforms are ``scipy.fft``'s ``rfft``/``irfft`` with pyfftw's
     scipy.fft backend (``pyfftw.interfaces.scipy_fft``, FFTW plans cached)
-    when pyfftw is installed, scipy's own otherwise; both give the same
-    numbers to rounding.  pyfftw is imported by the first ``RealFFT``.
+    when pyfftw is installed and the transform holds at least
+    :data:`PYFFTW_MIN_VALUES` numbers, scipy's own otherwise; both give the
+    same numbers to rounding.  pyfftw is imported by the first such ``RealFFT``.
     """
 
     def __init__(self, n, rows):
         self.n = int(check_scalar("n", n, lo=1))
         self.rows = int(check_scalar("rows", rows, lo=1))
-        fftw = _fftw()
+        fftw = _fftw() if fft_backend(self.n * self.rows) == "pyfftw" else None
         self.backend = "scipy" if fftw is None else "pyfftw"
         self._rfft, self._irfft = (scipy.fft.rfft, scipy.fft.irfft) if fftw is None else (
             fftw.rfft, fftw.irfft)

@@ -124,20 +124,24 @@ def test_legendre_projection_exact_for_polynomials():
 
 
 def test_realfft_backends_agree(monkeypatch):
+    """Small transforms run on scipy (pyfftw is not faster there and costs 0.27 s to import),
+    large ones on pyfftw when installed; both agree with numpy."""
     rng = np.random.default_rng(3)
-    f = rng.standard_normal((2, 40))
+    assert RealFFT(40, 2).backend == "scipy"
+    rows, n = 4, basis_mod.PYFFTW_MIN_VALUES // 4
+    f = rng.standard_normal((rows, n))
     out = {}
     for name in ("pyfftw", "scipy"):
-        if name == "pyfftw" and basis_mod.fft_backend() != "pyfftw":
+        if name == "pyfftw" and basis_mod.fft_backend(rows * n) != "pyfftw":
             continue
         if name == "scipy":
             monkeypatch.setattr(basis_mod, "_FFTW", False)
-        t = RealFFT(40, 2)
+        t = RealFFT(n, rows)
         assert t.backend == name
         F = t.forward(f)
         out[name] = F
-        np.testing.assert_allclose(t.backward(F), f, atol=1e-13)
-        np.testing.assert_allclose(F, np.fft.rfft(f, axis=-1) / 40, atol=1e-14)
+        np.testing.assert_allclose(t.backward(F), f, atol=1e-12)
+        np.testing.assert_allclose(F, np.fft.rfft(f, axis=-1) / n, atol=1e-14)
     if len(out) == 2:
         np.testing.assert_allclose(out["pyfftw"], out["scipy"], atol=1e-14)
 
