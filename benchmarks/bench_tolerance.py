@@ -86,21 +86,15 @@ END = "<!-- tolerance:end -->"
 
 
 def _jsonable(obj):
-    """Strict JSON (non-finite floats as strings "nan", "inf")."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else repr(v)
-    return obj
+    """Strict JSON in the library's one convention for non-finite floats (``{"$float": "nan"}``,
+    :mod:`galerkin_rod.branch`; read back with :func:`_from_json`)."""
+    from galerkin_rod.branch import _encode
+    return _encode(obj)
+
+
+def _from_json(obj):
+    from galerkin_rod.branch import _decode
+    return _decode(obj)
 
 
 def _num(v):
@@ -556,7 +550,7 @@ def main(argv=None):
     path = a.out or os.path.join(OUT, "tolerance.json")
     if a.readme:
         with open(path) as fh:
-            write_readme(json.load(fh))
+            write_readme(_from_json(json.load(fh)))
         print(f"wrote the tolerance section of {README}")
         return 0
     if a.quick and a.out is None:
