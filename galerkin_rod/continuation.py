@@ -754,6 +754,7 @@ class _Tracer:
         self.funcs = dict(funcs)
         self.points, self.events = [], []
         self.weights = None   # metric weights, shape (n+1,), set at the start
+        self.monitor = None   # callable(a, values) -> reason or None (trace_branch)
 
     # ---------------------------------------------------------------- metric
     def dot(self, x, y):
@@ -1177,7 +1178,8 @@ def _step(tr, p, prev, ds):
 
 
 @single_threaded_blas
-def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, stop_at=()):
+def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, stop_at=(),
+                 monitor=None):
     """Trace the branch bifurcating from the trivial solution at sigma_c.
 
     Parameters
@@ -1196,6 +1198,12 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, st
         past it the continuum problem is ill-posed).  The branch then ends at
         the located event point, with status ``"completed"``.  A single
         string is one kind.
+    monitor : callable(a, values) -> str or None, optional
+        Called with each accepted point's state and event-function values; a
+        returned reason ends the trace there with status ``"unresolved"``
+        (e.g. :func:`galerkin_rod.continuum.resolution_monitor`: the basis no
+        longer resolves the branch, so tracing on would only follow the
+        discrete problem).
 
     Returns
     -------
@@ -1231,6 +1239,7 @@ def trace_branch(d, settings=None, direction=+1, progress=None, sigma_c=None, st
     p0, c, beta2, msg, ok = _start(tr, sigma_c)
     tr.accept(p0)
     tr.events.append(Event("bifurcation", 0.0, p0.sigma, msg, (0.0, 0.0), ok, p0.a, 0))
+    tr.monitor = monitor
     status, reason = _run(tr, p0, c, beta2, stop_at)
     return _to_branch(tr, status, reason, p0.sigma, beta2, c)
 
@@ -1271,6 +1280,10 @@ def _run(tr, p0, c, beta2, stop_at=()):
             why = _stop_event(tr, n_before, stop_at)
             if why is not None:
                 return "completed", why
+        if tr.monitor is not None:
+            why = tr.monitor(p.a, p.values)
+            if why is not None:
+                return "unresolved", why
         steps += 1
         if steps >= tr.s.max_steps:
             return "max_steps", f"reached max_steps = {tr.s.max_steps} before the requested end"

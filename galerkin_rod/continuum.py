@@ -435,6 +435,24 @@ TAIL_TOL = 1e-2
 TAIL_MARGIN = 0.5
 
 
+def resolution_monitor(d):
+    """A ``monitor`` for :func:`galerkin_rod.continuation.trace_branch` that stops the trace
+    at the first point the basis of ``d`` does not resolve (the test of :func:`cut_unresolved`),
+    so a branch lost by its basis costs no more than its resolved part; None without
+    ``d.modal_tail``."""
+    tail = getattr(d, "modal_tail", None)
+    if tail is None:
+        return None
+
+    def monitor(a, values):
+        t = tail(a)
+        if t > TAIL_TOL and values.get("ellipticity", 1.0) > TAIL_MARGIN:
+            return f"the basis does not resolve the branch here (modal tail {t:.1e})"
+        return None
+
+    return monitor
+
+
 def cut_unresolved(d, branch):
     """End ``branch`` before its first point that the basis of ``d`` does not resolve.
 
@@ -486,10 +504,12 @@ def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at
     s = base.replace(eta_max=eta_max, max_steps=max_steps, **changes)
     stop_at = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
     _warn_no_bifurcation(d.sigma_c())
+    continuum = "ellipticity" in stop_at      # else a study of the discrete problem, as traced
     with continuation_progress(progress, "branch") as report:
-        br = trace_branch(d, s, direction=direction, progress=report, stop_at=stop_at)
-    if "ellipticity" not in stop_at:
-        return br            # a study of the discrete problem: its own branch, as traced
+        br = trace_branch(d, s, direction=direction, progress=report, stop_at=stop_at,
+                          monitor=resolution_monitor(d) if continuum else None)
+    if not continuum:
+        return br
     br = cut_unresolved(d, br)
     if br.status != "unresolved":
         br = end_at_continuum(d, br)

@@ -263,3 +263,13 @@ def test_fixed_basis_state_past_the_continuum_end_is_refused():
 def test_tolerance_below_the_rounding_floor_is_refused():
     with pytest.raises(ValueError, match="rounding floor"):
         gr.equilibria(CANONICAL, [0.05], tol=1e-12)
+
+
+def test_a_branch_lost_by_its_basis_costs_only_its_resolved_part():
+    """(0.005, 0, 0.0133): the 24-mode trace used to run 200 steps through folds of the discrete
+    problem (minutes with gr.branch); the resolution monitor ends it where the basis loses it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        b = GalerkinRod(Params(0.005, 0.0, 0.0133), 24).branch()
+    assert b.status == "unresolved" and len(b) < 30
+    assert "does not resolve the branch beyond" in b.stop_reason
