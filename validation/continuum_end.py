@@ -504,6 +504,15 @@ def make_claims(res):
     return out
 
 
+def _case_label(name):
+    """``eps0.08_alpha0.6_gamma3`` -> mathtext ``(eps, alpha, gamma)``; ``canonical`` as it is."""
+    if name == "canonical":
+        return r"canonical $(\varepsilon, \alpha, \gamma) = (0.1, 0.2, 5)$"
+    import re
+    m = re.fullmatch(r"eps([\d.]+)_alpha([\d.]+)_gamma([\d.]+)", name)
+    return rf"$(\varepsilon, \alpha, \gamma) = ({m[1]}, {m[2]}, {m[3]})$" if m else name
+
+
 def plot(res, claims):
     plt, path = figure("continuum_end")
     fig, ax = plt.subplots(2, 2, figsize=(13, 9))
@@ -513,7 +522,7 @@ def plot(res, claims):
             D = np.array([r["delta"] for r in run["rows"]])
             E = np.array([r["eta"] for r in run["rows"]])
             ax[0, 0].loglog(D, np.abs(b["eta"] - E), mk, color=f"C{k}", ms=4,
-                            label=f"{name}, {run['n_nodes']} nodes")
+                            label=f"{_case_label(name)}, {run['n_nodes']} nodes")
         best = b["fits"]["d,dL,d2/last10"] if "d,dL,d2/last10" in b["fits"] else next(iter(b["fits"].values()))
         dd = np.geomspace(1e-10, b["delta_range"][0], 200)
         ce = best["eta_coefficients"]
@@ -523,9 +532,9 @@ def plot(res, claims):
         cr = c["route_c"]
         n = np.array([r["n_modes"] for r in cr["rows"]], dtype=float)
         ax[0, 1].loglog(n, [r["eta"] - b["eta"] for r in cr["rows"]], "o-", color=f"C{k}",
-                        label=f"{name}: eta_N - eta_e(b)")
+                        label=rf"{_case_label(name)}: $\eta_N - \eta_e^{{(b)}}$")
         f = cr["power_fit_eta"]
-        ax[0, 1].loglog(n, f["C"] * n ** -f["p"], ":", color=f"C{k}", label=f"fit {f['C']:.3f} N^-{f['p']:.2f}")
+        ax[0, 1].loglog(n, f["C"] * n ** -f["p"], ":", color=f"C{k}", label=rf"fit ${f['C']:.3f}\,N^{{-{f['p']:.2f}}}$")
         rows = [(f"branch() N={r['n_modes']}", r["eta"], r["eta_error"]) for r in c["library"]["rows"]]
         rows += [(r["route"].split(" (")[0].split(",")[0][:40], r["eta"], r["eta_error"]) for r in c["coverage"]]
         a = ax[1, k]
@@ -537,15 +546,15 @@ def plot(res, claims):
         a.axvspan(-b["eta_error"] * 1e7, b["eta_error"] * 1e7, color="gray", alpha=0.3)
         a.set_yticks(range(len(rows)))
         a.set_yticklabels([r[0] for r in rows], fontsize=7)
-        a.set_xlabel("(eta_e - eta_e(b)) x 1e7")
-        a.set_title(f"{name}: end point by route (upper bound N={up['n_modes']}: "
+        a.set_xlabel(r"$(\eta_e - \eta_e^{(b)}) \times 10^7$")
+        a.set_title(f"{_case_label(name)}: end point by route (upper bound, $N$ = {up['n_modes']}: "
                     f"+{(up['eta'] - b['eta']) * 1e7:.0f})", fontsize=9)
         a.legend(fontsize=7)
         a.grid(True, alpha=0.3)
-    ax[0, 0].set_xlabel("level distance delta = C - H*")
-    ax[0, 0].set_ylabel("|eta_e - eta(delta)|")
-    ax[0, 0].set_title("route (b): orbits at prescribed delta; line: fit d, d log d, d^2")
-    ax[0, 1].set_xlabel("n_modes")
+    ax[0, 0].set_xlabel(r"level distance $\delta = C - H^*$")
+    ax[0, 0].set_ylabel(r"$|\eta_e - \eta(\delta)|$")
+    ax[0, 0].set_title(r"route (b): orbits at prescribed $\delta$; line: fit in $\delta$, $\delta\log\delta$, $\delta^2$")
+    ax[0, 1].set_xlabel(r"$N$ (Galerkin modes)")
     ax[0, 1].set_title("route (c): discrete ellipticity events converge from above")
     for a in ax[0]:
         a.grid(True, which="both", alpha=0.3)
