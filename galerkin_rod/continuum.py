@@ -188,17 +188,23 @@ def _march(rod, eta0, guess, m_stop, max_solves, hi=None, by="eta"):
         new = None
         for _ in range(5):
             try:
-                g = _predict(pts, target, by)
-                new = (rod.solve(target, g) if by == "eta"
-                       else rod.solve(None, g, sigma=target))
+                new = _solve_at(rod, by, target, _predict(pts, target, by))
                 break
             except FirstIntegralError:
                 target = cur + 0.5 * (target - cur)
-        if new is None or not new.legendre_margin > 0:
+        if new is None or not new[1].legendre_margin > 0:
             break
-        orb = new
-        pts.append((target if by == "eta" else orb.eta, orb))
+        pts.append(new)
+        orb = new[1]
     return pts
+
+
+def _solve_at(rod, by, value, guess):
+    """``(eta, orbit)``: the first-integral equilibrium at the prescribed ``eta`` or ``sigma``."""
+    if by == "eta":
+        return value, rod.solve(value, guess)
+    orb = rod.solve(None, guess, sigma=value)
+    return orb.eta, orb
 
 
 def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP, windows=WINDOWS,
@@ -244,10 +250,8 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
     coarse_n, fine_n = n_nodes
     rod = FirstIntegralRod(params, surface=surface, n_nodes=coarse_n)
     g = guess(rod) if callable(guess) else guess
-    if sigma_hi is not None:
-        pts = _march(rod, eta0, g, m_stop, max_solves, sigma_hi, by="sigma")
-    else:
-        pts = _march(rod, eta0, g, m_stop, max_solves, eta_hi, by="eta")
+    by = "eta" if sigma_hi is None else "sigma"
+    pts = _march(rod, eta0, g, m_stop, max_solves, eta_hi if by == "eta" else sigma_hi, by)
     need = min(windows) + 1
     if len(pts) < need or pts[-1][1].legendre_margin > 2.0 * m_stop:
         raise FirstIntegralError(
@@ -276,9 +280,8 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
         out = []
         for e, o in points:
             try:
-                out.append((e, r.solve(e, (o.mu_min, o.M, o.sigma))) if sigma_hi is None else
-                           (lambda q: (q.eta, q))(r.solve(None, (o.mu_min, o.M, o.sigma),
-                                                          sigma=o.sigma)))
+                out.append(_solve_at(r, by, e if by == "eta" else o.sigma,
+                                     (o.mu_min, o.M, o.sigma)))
             except FirstIntegralError as exc:
                 raise FirstIntegralError(f"the {n}-node quadrature failed near the ellipticity "
                                          f"limit (at eta = {e:.10g}): {exc}") from None
@@ -312,7 +315,7 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
 
 
 #: Legendre margins of the branch points tried, in order, as seeds of the continuum march
-#: (a point with a margin near 0.2 is close to the limit yet well resolved by a modest basis).
+#: (a margin of 0.3 leaves the march enough points to fit; 0.15 is the last resort).
 SEED_MARGINS = (0.3, 0.5, 0.15)
 
 
@@ -435,6 +438,12 @@ TAIL_TOL = 1e-2
 TAIL_MARGIN = 0.5
 
 
+def _unresolved(tail, margin):
+    """The resolution test of a branch point: a modal tail above :data:`TAIL_TOL` where
+    strong ellipticity is far from lost (margin above :data:`TAIL_MARGIN`)."""
+    return (np.asarray(tail) > TAIL_TOL) & (np.asarray(margin) > TAIL_MARGIN)
+
+
 def resolution_monitor(d):
     """A ``monitor`` for :func:`galerkin_rod.continuation.trace_branch` that stops the trace
     at the first point the basis of ``d`` does not resolve (the test of :func:`cut_unresolved`),
@@ -446,7 +455,7 @@ def resolution_monitor(d):
 
     def monitor(a, values):
         t = tail(a)
-        if t > TAIL_TOL and values.get("ellipticity", 1.0) > TAIL_MARGIN:
+        if _unresolved(t, values.get("ellipticity", 1.0)):
             return f"the basis does not resolve the branch here (modal tail {t:.1e})"
         return None
 
@@ -458,7 +467,8 @@ def cut_unresolved(d, branch):
 
     Uses ``d.modal_tail`` (a discretisation without it is left alone).  The
     points from the first one with a tail above :data:`TAIL_TOL` (and a
-    Legendre margin above :data:`TAIL_MARGIN`) on are dropped, with their events; the status becomes ``"unresolved"`` and the
+    Legendre margin above :data:`TAIL_MARGIN`) on are dropped, with their
+    events; the status becomes ``"unresolved"`` and the
     stop reason says where and what to do (more modes: ``gr.branch(params,
     tol=...)`` or a larger ``n_modes``).
     """
@@ -468,7 +478,7 @@ def cut_unresolved(d, branch):
         return branch
     tails = np.array([tail(a) for a in branch.solutions])
     margin = branch.event_values.get("ellipticity", np.ones(len(branch)))
-    bad = np.flatnonzero((tails > TAIL_TOL) & (margin > TAIL_MARGIN))
+    bad = np.flatnonzero(_unresolved(tails, margin))
     if bad.size == 0:
         return branch
     k = int(bad[0])

@@ -161,8 +161,7 @@ class FirstIntegralRod:
 
     def turning_value(self, mu, M, sigma):
         """``C`` at a turning point ``(mu, p = 0)``."""
-        q = self._q_of(mu, 0.0, M, sigma)
-        return self._H(mu, 0.0, q, M, sigma)
+        return self._turning_q_and_partials(mu, M, sigma)[1]
 
     # -- the orbit ---------------------------------------------------------------
     def orbit(self, mu_min, mu_max, M, sigma, v_guess=None, margins=True):

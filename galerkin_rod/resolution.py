@@ -161,8 +161,8 @@ def fixed_n_error(d, etas, sigmas, A=None):
     ``FIXED_SAFETY |sigma_N - sigma_2N| + floor``, the 2N answers on a basis
     twice as large.  With the N-mode states ``A`` (rows) and a basis that can
     ``embed`` them (its modes are nested), the 2N answers come from one batched
-    Newton solve started from the embedded states; otherwise from the 2N
-    basis's own ``equilibria``.  ``inf`` where the larger basis has no
+    Newton solve started from the embedded states; where that gives none, from
+    the 2N basis's own route at that amplitude.  ``inf`` where the larger basis has no
     continuum state at that amplitude (Newton fails or ellipticity is lost).
     """
     from .continuation import newton_equilibria
@@ -180,23 +180,13 @@ def fixed_n_error(d, etas, sigmas, A=None):
             for t, m in zip(ok, margins):
                 if m > 0.0:
                     ref[t] = res[t].sigma
-        # where the embedded start did not lead to an elliptic equilibrium (a state far from
-        # the 2N one), the 2N basis's own route decides whether one exists at that amplitude
-        for t in np.flatnonzero(~np.isfinite(ref)):
-            try:
-                ref[t] = fine._equilibrium(float(etas[t]), verify=False).sigma
-            except EquilibriumError:
-                pass
-    else:
+    # where no embedded start led to an elliptic equilibrium (no states given, or a state far
+    # from the 2N one), the 2N basis's own route decides whether one exists at that amplitude
+    for t in np.flatnonzero(~np.isfinite(ref)):
         try:
-            ref = np.array([q.sigma for q in fine._equilibria(etas, "series", True, False)],
-                           dtype=float)
+            ref[t] = fine._equilibrium(float(etas[t]), verify=False).sigma
         except EquilibriumError:
-            for t, e in enumerate(etas):
-                try:
-                    ref[t] = fine._equilibrium(float(e), verify=False).sigma
-                except EquilibriumError:
-                    pass
+            pass
     scale = max(getattr(d, "residual_scale", 1.0), fine.residual_scale)
     err = np.array([estimate_error((d.n_modes, fine.n_modes), (s, r), scale)
                     for s, r in zip(sigmas, ref)])
@@ -403,7 +393,7 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     for n in BRANCH_LEVELS:
         rod = GalerkinRod(params, n, surface=surface)
         br = rod.branch(**(branch_kwargs or {}))        # carries its errors already
-        out = _with_errors(rod, br, tol, errors_done=True)
+        out = _with_errors(rod, br, tol)
         margin = out.event_values.get("ellipticity", np.ones(len(out)))
         errs = np.asarray(out.metadata["sigma_error"], dtype=float)
         deciding = (margin > SINGULAR_END_MARGIN) & np.isfinite(margin)
@@ -412,10 +402,12 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     return out
 
 
-def _with_errors(rod, br, tol, errors_done=False):
+def _with_errors(rod, br, tol):
+    """``br`` with its point and crease errors (kept if ``br`` already carries them: every
+    ``branch()`` computes them) and, with a ``tol``, the points above it."""
     import dataclasses
     from .galerkin import GalerkinRod
-    if errors_done and "sigma_error" in br.metadata:
+    if "sigma_error" in br.metadata:
         errs = np.asarray(br.metadata["sigma_error"], dtype=float)
         meta, events = dict(br.metadata), list(br.events)
     else:
