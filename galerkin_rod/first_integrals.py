@@ -50,6 +50,11 @@ _TWO_PI = 2.0 * math.pi
 _Q_PARTIALS = ((2,), (2, 2))
 _ORBIT_PARTIALS = ((), (1,), (1, 1), (1, 2), (2, 2))
 _TURNING_PARTIALS = ((), (0,), (0, 0), (0, 2), (2, 2))
+# For a density quadratic in q (the truncated surface of eq. (wtot)): the partials at q = 0 from
+# which q of eq. (M) and the orbit's and the turning point's partials at that q follow exactly
+# (Taylor in q ends at second order), one monomial table instead of three.
+_ORBIT_Q0 = ((), (2,), (2, 2), (1,), (1, 2), (1, 2, 2), (1, 1), (1, 1, 2), (1, 1, 2, 2))
+_TURNING_Q0 = ((), (2,), (2, 2), (0,), (0, 2), (0, 2, 2), (0, 0), (0, 0, 2), (0, 0, 2, 2))
 _SADDLE_PARTIALS = ((0,), (0, 1), (1, 2), (0, 2), (2, 2), (1, 1))
 
 
@@ -129,9 +134,9 @@ class FirstIntegralRod:
         self.n_nodes = n
         self.mode = critical_mode(params)
         self.mu0 = self.mode.mu0
+        self._quadratic_q = _is_quadratic_in_q(self.w, self.mu0, params)
         self._v_last = None
         self._delta_last = None
-        self._center_last = None
         self._partner_last = None
         self._v_good = None
         self._jacobian_last = None
@@ -145,6 +150,9 @@ class FirstIntegralRod:
         rounding); the exact surface iterates.
         """
         w = self.w
+        if self._quadratic_q:                  # one step from q = 0 is exact
+            wq, wqq = w.partials(mu, p, 0.0, sigma, _Q_PARTIALS)
+            return (M - wq) / wqq
         q = np.zeros(np.broadcast(mu, p).shape) if q is None else q
         for _ in range(50):
             wq, wqq = w.partials(mu, p, q, sigma, _Q_PARTIALS)
@@ -153,6 +161,21 @@ class FirstIntegralRod:
             if np.all(np.abs(dq) <= 1e-15 * (1.0 + np.abs(q))):
                 break
         return q
+
+    def _orbit_partials(self, mu, p, M, sigma, q=None):
+        """``q`` of eq. (M) and ``(w, w_p, w_pp, w_pq, w_qq)`` there, on the orbit nodes.
+
+        For a density quadratic in q, from one table of partials at ``q = 0``
+        (:data:`_ORBIT_Q0`); else by :meth:`_q_of` and a second table.
+        """
+        if not self._quadratic_q:
+            q = self._q_of(mu, p, M, sigma, q)
+            return (q,) + tuple(self.w.partials(mu, p, q, sigma, _ORBIT_PARTIALS))
+        w0, wq, wqq, wp, wpq, wpqq, wpp, wppq, wppqq = self.w.partials(mu, p, 0.0, sigma, _ORBIT_Q0)
+        q = (M - wq) / wqq
+        h = 0.5 * q
+        return (q, w0 + q * (wq + h * wqq), wp + q * (wpq + h * wpqq),
+                wpp + q * (wppq + h * wppqq), wpq + q * wpqq, wqq)
 
     def _H(self, mu, p, q, M, sigma):
         """Left-hand side of eq. (C): ``w - p d_2 w - M q``."""
@@ -191,8 +214,7 @@ class FirstIntegralRod:
         prev = np.inf
         for it in range(60):
             p = v * s
-            q = self._q_of(mu, p, M, sigma, q)
-            w0, wp, pp, pq, qq = w.partials(mu, p, q, sigma, _ORBIT_PARTIALS)   # one table
+            q, w0, wp, pp, pq, qq = self._orbit_partials(mu, p, M, sigma, q)
             F = (w0 - p * wp - M * q - C) / (s * s)              # eq. (C): H - C
             dF = -v * (pp * qq - pq * pq) / qq                   # dC/dp = -p det L / w_qq
             if np.any(~np.isfinite(dF)) or np.any(dF == 0):
@@ -297,13 +319,21 @@ class FirstIntegralRod:
         w_muq^2 / w_qq``.
         """
         w = self.w
+        if self._quadratic_q:                  # one table at q = 0 (see _orbit_partials)
+            w0, wq, wqq, d1, d13, d133, d11, d113, d1133 = (
+                float(v) for v in w.partials(m, 0.0, 0.0, sigma, _TURNING_Q0))
+            q = (M - wq) / wqq
+            h = 0.5 * q
+            w0, d1, d11, d13 = (w0 + q * (wq + h * wqq), d1 + q * (d13 + h * d133),
+                                d11 + q * (d113 + h * d1133), d13 + q * d133)
+            return q, w0 - M * q, d1, d11 - d13 * d13 / wqq
         q = self._q_of(m, 0.0, M, sigma)
         w0, d1, d11, d13, d33 = w.partials(m, 0.0, q, sigma, _TURNING_PARTIALS)
         return q, float(w0 - M * q), float(d1), float(d11 - d13 * d13 / d33)
 
     def _newton_1d(self, f_df, x0, lo, hi):
         """Safeguarded Newton for a root in the bracket ``[lo, hi]`` (None if it leaves it)."""
-        x = x0
+        x, prev = x0, math.inf
         for _ in range(30):
             f, df = f_df(x)
             if not (df != 0 and math.isfinite(f) and math.isfinite(df)):
@@ -312,41 +342,101 @@ class FirstIntegralRod:
             x = x - dx
             if not lo < x < hi:
                 return None
-            if abs(dx) <= 4e-16 * abs(x):
+            # converged, or at the rounding floor of f (steps that stop shrinking)
+            if abs(dx) <= 4e-16 * abs(x) or (abs(dx) <= 1e-12 * abs(x) and abs(dx) > 0.5 * prev):
                 return x
+            prev = abs(dx)
         return None
 
-    def center(self, M, sigma, near):
-        """Centre of the orbits: ``d_1 w(mu, 0, q(mu, 0)) = 0`` (dC/dmu at p = 0).
+    def center(self, M, sigma, mu_min):
+        """Centre of the orbit through the turning point ``mu_min``: the first extremum of
+        ``C(m)`` (the level of eq. (C) at ``(m, p = 0)``, ``dC/dm = w_mu``) above ``mu_min``.
 
-        Newton with the analytic derivative from the last centre; Brent's
-        method on an expanding bracket if Newton leaves it.
+        See :meth:`_first_return`; a stationary point of ``C(m)`` nearer to
+        ``mu0`` may be a saddle of the level function (a uniform state the orbit
+        must not cross), which is why the centre is not searched from ``mu0``.
         """
-        lo_lim = 1.0 + 0.5 * (near - 1.0)
-        start = self._center_last if self._center_last is not None else near
-        x = self._newton_1d(lambda m: self._turning_q_and_partials(m, M, sigma)[2:], start,
-                            lo_lim, 2.0 * near + 1.0)
-        if x is not None:
-            self._center_last = x
-            return x
-        f = lambda m: float(self.w.partial(m, 0.0, self._q_of(m, 0.0, M, sigma), sigma, (0,)))
-        d = 1e-3 * near
-        for _ in range(40):
-            lo, hi = max(near - d, lo_lim), near + d
-            if f(lo) * f(hi) < 0:
-                self._center_last = brentq(f, lo, hi, xtol=1e-15, rtol=1e-15)
-                return self._center_last
-            d *= 2.0
-        raise FirstIntegralError(f"no orbit centre near mu = {near!r} for M = {M!r}, sigma = {sigma!r}")
+        return self._first_return(mu_min, M, sigma)[0]
+
+    def _first_return(self, mu_min, M, sigma):
+        """``(centre, partner)`` of the level set of (C) through ``(mu_min, 0)``.
+
+        Walks up from ``mu_min`` along ``p = 0``: ``C(m) - C(mu_min)`` leaves 0
+        with the sign ``s`` of ``w_mu(mu_min)``, ``dC/dm`` changes sign at the
+        centre, and the level closes at the first ``m`` where ``C`` returns to
+        ``C(mu_min)``, with slope ``-s`` all the way from the centre.  If the
+        slope turns back before ``C`` returns, the level passes a saddle of the
+        level function (``w_mu = 0`` at ``p = 0``: a uniform state) and does not
+        close into an orbit around this centre.  Steps grow by 1.5 while
+        nothing happens and shrink by 4 where a bracket is ambiguous (two sign
+        changes within one step); roots are polished by Brent's method.
+
+        Raises
+        ------
+        FirstIntegralError
+            If there is no centre above ``mu_min`` or the level does not close.
+        """
+        _, C0, s0, _ = self._turning_q_and_partials(mu_min, M, sigma)
+        if s0 == 0.0 or not math.isfinite(s0):
+            raise FirstIntegralError(f"mu_min = {mu_min!r} is a stationary point of (C), not a turning point")
+        s = math.copysign(1.0, s0)
+        slope = lambda m: self._turning_q_and_partials(m, M, sigma)[2]
+        gap = lambda m: self._turning_q_and_partials(m, M, sigma)[1] - C0
+        h0 = max(abs(self.mu0 - mu_min), 1e-9 * abs(self.mu0)) / 8.0
+        hmin = 1e-13 * max(abs(mu_min), 1.0)
+        # phase 1: the centre (first sign change of the slope)
+        m, h, centre = mu_min, h0, None
+        for _ in range(200):
+            m_try = m + h
+            try:
+                sl = slope(m_try)
+            except (ValueError, FloatingPointError):
+                h *= 0.25
+                continue
+            if sl * s > 0:
+                m, h = m_try, 1.5 * h
+                continue
+            centre = _root(slope, m, m_try)
+            break
+        if centre is None:
+            raise FirstIntegralError(f"no orbit centre above mu_min = {mu_min!r} for M = {M!r}, "
+                                     f"sigma = {sigma!r}")
+        # phase 2: the partner (first return of C to C0, the slope keeping the sign -s)
+        m, h = centre, max(centre - mu_min, hmin)
+        for _ in range(400):
+            m_try = m + h
+            try:
+                g, sl = self._turning_q_and_partials(m_try, M, sigma)[1:3]
+            except (ValueError, FloatingPointError):
+                h *= 0.25
+                continue
+            g -= C0
+            if g * s <= 0.0:
+                if sl * s < 0:
+                    x = _root(gap, m, m_try)
+                    return centre, x
+                # C crossed back, but with the slope of a second crossing: the bracket holds a
+                # saddle and two crossings (or more); look closer
+            elif sl * s < 0:
+                m, h = m_try, 1.5 * h
+                continue
+            if h <= hmin:
+                break
+            h *= 0.25
+        raise FirstIntegralError(
+            f"the level set (C) through mu_min = {mu_min!r} does not close around the centre "
+            f"{centre!r} (it passes a saddle of the level function: a uniform state) for "
+            f"M = {M!r}, sigma = {sigma!r}")
 
     def partner(self, mu_min, M, sigma):
         """The turning point ``mu_max > mu_min`` on the same level set of (C).
 
         Newton on ``C(m) = C(mu_min)`` (``dC/dm = w_mu`` at ``p = 0``) from the
-        last partner (accepted if ``dC/dm`` has the opposite sign to that at
-        ``mu_min``), else from the mirror image of ``mu_min`` about the orbit
-        centre; Brent's method on an expanding bracket if Newton leaves
-        ``(centre, infinity)``.
+        last partner, accepted if ``dC/dm`` has the opposite sign to that at
+        ``mu_min`` and the root moved by less than the orbit's size (the two
+        turning points lie on either side of the centre); else the walk of
+        :meth:`_first_return`, which finds the *first* return of the level and
+        refuses a level that passes a saddle before it returns.
         """
         _, C, slope_min, _ = self._turning_q_and_partials(mu_min, M, sigma)
 
@@ -354,33 +444,16 @@ class FirstIntegralRod:
             _, c, d1, _ = self._turning_q_and_partials(m, M, sigma)
             return c - C, d1
 
-        # fast path: Newton from the last partner; it is the partner if C has the opposite
-        # slope there (the two turning points lie on either side of the centre, where
-        # dC/dm = w_mu changes sign)
         last = self._partner_last
         if last is not None and last > mu_min:
             x = self._newton_1d(f_df, last, mu_min, math.inf)
-            if x is not None and x > mu_min and f_df(x)[1] * slope_min < 0:
+            if (x is not None and x > mu_min and f_df(x)[1] * slope_min < 0
+                    and abs(x - last) < 0.1 * (last - mu_min)):
                 self._partner_last = x
                 return x
-        mc = self.center(M, sigma, self.mu0)
-        if not mu_min < mc:
-            raise FirstIntegralError(f"mu_min = {mu_min!r} is not below the orbit centre {mc!r}")
-
-        start = self._partner_last if (self._partner_last or 0.0) > mc else 2.0 * mc - mu_min
-        x = self._newton_1d(f_df, start, mc + 1e-12 * mc, math.inf)
-        if x is not None:
-            self._partner_last = x
-            return x
-        f = lambda m: float(self.turning_value(m, M, sigma) - C)
-        d = mc - mu_min
-        hi = mc + d
-        for _ in range(60):
-            if f(hi) * f(mc) < 0:
-                self._partner_last = brentq(f, mc, hi, xtol=1e-15, rtol=1e-15)
-                return self._partner_last
-            hi = mc + 1.5 * (hi - mc)
-        raise FirstIntegralError(f"the level set (C) through mu_min = {mu_min!r} does not close")
+        x = self._first_return(mu_min, M, sigma)[1]
+        self._partner_last = x
+        return x
 
     def _residual(self, z, eta):
         mu_min, M, sigma = z
@@ -458,15 +531,15 @@ class FirstIntegralRod:
         prev = np.inf
         for it in range(max_iter):
             dz = np.linalg.solve(J, -r)
-            z_new = z + dz
-            step = float(np.max(np.abs(dz) / self._unknown_scales(z_new)))
             try:
-                r_new, orb_new = residual(z_new)
+                dz, r_new, orb_new = self._halved(residual, z, dz, fresh)
             except FirstIntegralError:
                 if fresh:
                     raise
                 J, fresh = self._fd_jacobian(residual, z, r), True
                 continue
+            z_new = z + dz
+            step = float(np.max(np.abs(dz) / self._unknown_scales(z_new)))
             if not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol:
                 J, fresh = self._fd_jacobian(residual, z, r), True      # stale: retry from z
                 continue
@@ -498,6 +571,21 @@ class FirstIntegralRod:
             prev = step
         raise FirstIntegralError(f"Newton on the first integrals did not converge at {where} "
                                  f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")
+
+    @staticmethod
+    def _halved(residual, z, dz, halve, times=12):
+        """``(dz, r, orbit)`` at ``z + dz``, the step halved (if ``halve``, up to ``times``
+        times) while ``z + dz`` has no orbit.  Near a uniform state (a saddle of the level
+        function) the period grows like the log of the level's distance to the saddle's, and
+        a full Newton step can cross it: the level set then no longer closes."""
+        for k in range(times + 1 if halve else 1):
+            try:
+                return (dz,) + tuple(residual(z + dz))
+            except FirstIntegralError:
+                if k == (times if halve else 0):
+                    raise
+                dz = 0.5 * dz
+        raise AssertionError("unreachable")
 
     def _unknown_scales(self, z):
         """Scales of ``(mu_min, M[, sigma])`` for steps and difference quotients.
@@ -655,11 +743,40 @@ class FirstIntegralRod:
     def guess_from_fields(self, mu, p, q, sigma):
         """Newton guess ``(mu_min, M, sigma)`` for :meth:`solve` from sampled fields of an equilibrium.
 
-        E.g. the fields of a Galerkin equilibrium: ``M`` is eq. (M) averaged
-        over the samples, ``mu_min`` their minimum.
+        E.g. the fields of a Galerkin equilibrium: ``M`` is eq. (M) and ``C``
+        the left-hand side of eq. (C) averaged over the samples; ``mu_min`` is
+        the turning point on that level next to the samples' minimum.  The
+        level, not the sampled minimum, fixes the orbit: an orbit that passes
+        close to a uniform state (a saddle of the level function) has a period
+        that depends on its level logarithmically, and the sampled minimum
+        misses the turning point by the sampling distance.
         """
+        mu, p, q = (np.asarray(a, dtype=float) for a in (mu, p, q))
         M = float(np.mean(self.w.partial(mu, p, q, sigma, (2,))))
-        return (float(np.min(mu)), M, float(sigma))
+        C = float(np.mean(self._H(mu, p, q, M, sigma)))
+        m = float(np.min(mu))
+        f_df = lambda x: (lambda t: (t[1] - C, t[2]))(self._turning_q_and_partials(x, M, sigma))
+        span = max(float(np.max(mu)) - m, 1e-12 * abs(m))
+        x = self._newton_1d(f_df, m, m - 0.25 * span, m + 0.25 * span)
+        return (m if x is None else x, M, float(sigma))
+
+
+def _is_quadratic_in_q(w, mu0, params):
+    """Whether the density is a polynomial of degree <= 2 in q (w_qqq = 0): checked on a
+    spread of points, exactly (the truncated surface: w_qqq is an empty sum)."""
+    mu = mu0 * np.array([0.5, 0.9, 1.0, 1.3, 2.0])
+    p = np.array([-1.0, 0.3, 0.0, 2.0, 0.7])
+    q = np.array([0.2, -3.0, 1.0, 0.5, -0.1]) / max(params.eps, 1e-3)
+    return bool(np.all(w.partials(mu, p, q, 0.3, ((2, 2, 2),)) == 0.0))
+
+
+def _root(f, a, b):
+    """Brent's root of ``f`` in ``[a, b]``; FirstIntegralError if ``f`` does not change sign
+    there (e.g. a level at the rounding distance of the orbit centre)."""
+    fa, fb = f(a), f(b)
+    if fa * fb > 0 or not (math.isfinite(fa) and math.isfinite(fb)):
+        raise FirstIntegralError(f"no sign change of the level function in [{a!r}, {b!r}]")
+    return brentq(f, a, b, xtol=1e-15, rtol=1e-15)
 
 
 def _antiderivative(f, dphi):

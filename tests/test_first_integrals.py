@@ -101,3 +101,80 @@ def test_guess_from_galerkin_fields():
     rod = FirstIntegralRod(CANONICAL, n_nodes=128)
     orb = rod.solve(0.06, rod.guess_from_fields(f.mu, f.mu_x, f.theta_x, eq.sigma))
     assert orb.sigma == pytest.approx(eq.sigma, abs=1e-10)
+
+
+# -- orbits that pass close to a uniform state (issue 10, small-gamma case) ------------------
+#: Small-gamma case of issue 10: its orbits pass within a level gap of 1e-11..1e-8 of a
+#: saddle of the level function of (C) on p = 0 (a uniform state at mu ~ 2.107, just above
+#: mu0 = 2.066); (mu_min, M, sigma) near the 64-mode equilibrium at eta = 0.0845 (level gap 2e-7).
+SMALL_GAMMA = Params(0.02569733323132517, 0.05425634350052422, 0.10605214782806086)
+NEAR_SADDLE = (1.7691424373311788, 0.0016112194205461724, 0.5755704281617052)
+
+
+def _scan_C(rod, mu_min, M, sigma, hi, n=4000):
+    """Independent route: C(m) - C(mu_min) and dC/dm on a dense grid, their sign changes."""
+    m = np.linspace(mu_min, hi, n)[1:]
+    vals = np.array([rod._turning_q_and_partials(x, M, sigma)[1:3] for x in m])
+    C0 = rod.turning_value(mu_min, M, sigma)
+    gap, slope = vals[:, 0] - C0, vals[:, 1]
+    crossings = m[1:][np.diff(np.sign(gap)) != 0]
+    extrema = m[1:][np.diff(np.sign(slope)) != 0]
+    return crossings, extrema
+
+
+def test_partner_is_the_first_return_not_beyond_a_saddle():
+    rod = FirstIntegralRod(SMALL_GAMMA, n_nodes=256)
+    mu_min, M, sigma = NEAR_SADDLE
+    crossings, extrema = _scan_C(rod, mu_min, M, sigma, 2.13)
+    # the scan sees: centre, first return, the saddle, a second crossing beyond it
+    assert len(extrema) >= 2 and len(crossings) >= 2
+    centre, partner = rod._first_return(mu_min, M, sigma)
+    assert abs(centre - extrema[0]) < 2e-3 and centre < rod.mu0
+    assert extrema[0] < partner < extrema[1]            # below the saddle
+    assert abs(partner - crossings[0]) < 2e-3
+    assert rod.turning_value(partner, M, sigma) == pytest.approx(
+        rod.turning_value(mu_min, M, sigma), abs=1e-15)
+    assert rod.partner(mu_min, M, sigma) == pytest.approx(partner, abs=1e-13)
+    assert rod.center(M, sigma, mu_min) == pytest.approx(centre, abs=1e-13)
+
+
+def test_a_level_past_the_saddle_does_not_close():
+    rod = FirstIntegralRod(SMALL_GAMMA, n_nodes=256)
+    mu_min, M, sigma = NEAR_SADDLE
+    crossings, extrema = _scan_C(rod, mu_min - 1e-4, M, sigma, 2.13)
+    # independent check that this level has no return between centre and saddle
+    assert not np.any((crossings > extrema[0]) & (crossings < extrema[1]))
+    with pytest.raises(FirstIntegralError, match="saddle"):
+        rod.partner(mu_min - 1e-4, M, sigma)
+
+
+def test_guess_from_fields_takes_the_level_not_the_sampled_minimum():
+    rod = FirstIntegralRod(CANONICAL, n_nodes=256)
+    orb = rod.walk([0.05])[-1]
+    x, xi, theta = rod.profile(orb)
+    # a coarse sample that misses the turning point
+    k = np.arange(0, orb.mu.size, 7)
+    mu_min, M, sigma = rod.guess_from_fields(orb.mu[k], orb.p[k], orb.q[k], orb.sigma)
+    assert np.min(orb.mu[k]) - orb.mu_min > 1e-6          # the sampled minimum is off
+    assert mu_min == pytest.approx(orb.mu_min, abs=1e-10)  # the level's turning point is not
+    assert M == pytest.approx(orb.M, rel=1e-10)
+
+
+def test_one_table_partials_match_the_generic_route():
+    """The q = 0 Taylor route of a density quadratic in theta' (truncated surface) against
+    Newton on eq. (M) and a second table (the route of the exact surface)."""
+    fast = FirstIntegralRod(CANONICAL, n_nodes=64)
+    slow = FirstIntegralRod(CANONICAL, n_nodes=64)
+    slow._quadratic_q = False
+    assert fast._quadratic_q
+    rng = np.random.default_rng(3)
+    mu = fast.mu0 * (0.8 + 0.4 * rng.random(50))
+    p = rng.normal(size=50)
+    M, sigma = 0.04, 0.26
+    for a, b in zip(fast._orbit_partials(mu, p, M, sigma), slow._orbit_partials(mu, p, M, sigma)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-13)
+    for m in mu[:5]:
+        np.testing.assert_allclose(fast._turning_q_and_partials(m, M, sigma),
+                                   slow._turning_q_and_partials(m, M, sigma), rtol=1e-11, atol=1e-14)
+    o1, o2 = fast.walk([0.05])[-1], slow.walk([0.05])[-1]
+    assert abs(o1.sigma - o2.sigma) < 1e-11 and abs(o1.mu_min - o2.mu_min) < 1e-11
