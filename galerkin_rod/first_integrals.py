@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import brentq
 
 from .analytic import critical_mode
 from .energy import EnergyDensity
@@ -272,14 +272,13 @@ class FirstIntegralRod:
         return mu, p, q
 
     def _orbit_min(self, orb, fn):
-        """Minimum over the continuous orbit of fn(mu, p, q): node minimum, then Brent."""
+        """Minimum over the continuous orbit of fn(mu, p, q): node minimum, then
+        :func:`_local_minimum` on the trigonometric interpolant in the two neighbouring cells."""
         vals = fn(orb.mu, orb.p, orb.q, orb.sigma)
         j = int(np.argmin(vals))
         dphi = _TWO_PI / self.n_nodes
-        f = lambda t: float(fn(*self.fields_at(orb, t), orb.sigma))
-        res = minimize_scalar(f, bounds=(orb.phi[j] - dphi, orb.phi[j] + dphi), method="bounded",
-                              options={"xatol": 1e-12})
-        return float(min(res.fun, vals[j]))
+        return _local_minimum(lambda t: fn(*self.fields_at(orb, t), orb.sigma), orb.phi[j], dphi,
+                              float(vals[j]))
 
     def profile(self, orb):
         """x, xi = mu - mu0 and theta on the orbit nodes, x measured from mu = mu0, p > 0.
@@ -759,6 +758,34 @@ class FirstIntegralRod:
         span = max(float(np.max(mu)) - m, 1e-12 * abs(m))
         x = self._newton_1d(f_df, m, m - 0.25 * span, m + 0.25 * span)
         return (m if x is None else x, M, float(sigma))
+
+
+def _local_minimum(f, x0, h, f0, passes=3, points=17):
+    """Minimum of a smooth ``f`` (vectorised over x) in ``[x0 - h, x0 + h]``, ``f(x0) = f0``.
+
+    Each pass samples the bracket at ``points`` abscissae and keeps the two
+    cells around the best one (the bracket shrinks 8-fold); the last three
+    samples around the best give a parabola whose vertex is the answer.
+    Three passes leave a spacing of ``h / 4096``; the vertex's error is then
+    of the order of the third derivative times ``(h / 4096)^3``, at rounding
+    for the orbit's margins.  Replaces a scalar Brent search (25-30
+    single-point evaluations) by three vectorised ones.
+    """
+    lo, hi, best = x0 - h, x0 + h, f0
+    for _ in range(passes):
+        x = np.linspace(lo, hi, points)
+        y = np.asarray(f(x), dtype=float)
+        k = int(np.argmin(y))
+        best = min(best, float(y[k]))
+        k = min(max(k, 1), points - 2)
+        lo, hi = x[k - 1], x[k + 1]
+    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
+    curv = y0 - 2.0 * y1 + y2
+    if curv > 0:
+        vertex = y1 - (y2 - y0) ** 2 / (8.0 * curv)
+        if math.isfinite(vertex):
+            best = min(best, vertex)
+    return best
 
 
 def _is_quadratic_in_q(w, mu0, params):
