@@ -135,6 +135,14 @@ class FirstIntegralRod:
         self.mode = critical_mode(params)
         self.mu0 = self.mode.mu0
         self._quadratic_q = _is_quadratic_in_q(self.w, self.mu0, params)
+        if self._quadratic_q:
+            # at a turning point (m, p = 0, q = 0) only the pure powers of mu survive: their
+            # exponents and the coefficients of the _TURNING_Q0 partials (w0 rows over w_sigma rows)
+            ps = self.w.affine_polyset(_TURNING_Q0)
+            E = np.array(ps.exps, dtype=np.int64).reshape(-1, 3)
+            keep = (E[:, 1] == 0) & (E[:, 2] == 0)
+            self._turning_powers = E[keep, 0].astype(float)
+            self._turning_coeffs = np.ascontiguousarray(ps.C[:, keep])
         self._v_last = None
         self._delta_last = None
         self._partner_last = None
@@ -319,8 +327,9 @@ class FirstIntegralRod:
         """
         w = self.w
         if self._quadratic_q:                  # one table at q = 0 (see _orbit_partials)
-            w0, wq, wqq, d1, d13, d133, d11, d113, d1133 = (
-                float(v) for v in w.partials(m, 0.0, 0.0, sigma, _TURNING_Q0))
+            V = self._turning_coeffs @ (float(m) ** self._turning_powers)
+            n = len(_TURNING_Q0)
+            w0, wq, wqq, d1, d13, d133, d11, d113, d1133 = (V[:n] + sigma * V[n:]).tolist()
             q = (M - wq) / wqq
             h = 0.5 * q
             w0, d1, d11, d13 = (w0 + q * (wq + h * wqq), d1 + q * (d13 + h * d133),
