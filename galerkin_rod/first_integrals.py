@@ -235,7 +235,9 @@ class FirstIntegralRod:
             step = float(np.max(np.abs(dv) / np.abs(v)))
             # converged, or stagnating at the rounding level of C - H
             at_rounding = np.all(np.abs(F) * s * s <= 64 * np.finfo(float).eps * (1.0 + abs(C)))
-            if step <= 1e-14 or (it > 3 and at_rounding and step > 0.3 * prev):
+            # (quadratic convergence: the next step would be ~ step^3 / prev^2, below rounding)
+            if (step <= 1e-14 or (it > 3 and at_rounding and step > 0.3 * prev)
+                    or (step < 1e-6 and step ** 3 < 1e-16 * prev * prev)):
                 ok = True
                 break
             prev = step
