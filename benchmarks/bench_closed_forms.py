@@ -32,7 +32,7 @@ from _timing import best_of  # noqa: E402
 
 from galerkin_rod.analytic import _checked, _mu0_unchecked, _sigma_c_unchecked, mu0, sigma_c  # noqa: E402
 
-ROUNDS = 5
+ROUNDS = 7
 
 RESULTS = Path(__file__).resolve().parent / "results"
 N = 10**6

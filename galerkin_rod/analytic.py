@@ -116,7 +116,14 @@ def _checked(eps, alpha, gamma):
 _C_TINY, _C_ASYM = 2.0 ** -600, 2.0 ** 200
 #: ``omega^2 / 72`` at ``omega = 2 pi`` (eq. (sigmac))
 _K_2PI = _TWO_PI * _TWO_PI / 72.0
-_sqrt, _cbrt, _hypot, _f64 = math.sqrt, math.cbrt, math.hypot, np.float64
+#: ``np.float64(1.0)``: ``x * _ONE`` (``x + _ONE``) turns a Python float into the
+#: ``np.float64`` that the scalar paths return, exactly and 20 ns faster than ``np.float64(x)``
+_ONE = np.float64(1.0)
+#: elements per chunk of the array kernel: its 18 work arrays (1.7 MB) stay in L2; on 10^6
+#: elements (benchmarks/bench_closed_forms.py) 4096: 33 ms, 8192: 30, 16384: 29, 32768: 32,
+#: 65536: 35
+_CHUNK = 16384
+_sqrt, _cbrt, _hypot = math.sqrt, math.cbrt, math.hypot
 
 
 def _scalar(a, c, e, k):
@@ -235,14 +242,14 @@ def _mu0_unchecked(eps, alpha, gamma, *, _epilogue=None,
         if _epilogue is not None or not _C_TINY <= c < _C_ASYM:
             # c = 0, underflow, asymptote (and sigma: its scalars come here only then)
             return _mu0_unchecked(np.array([e]), a, g, _epilogue=_epilogue)[0]
-        return _f64(_scalar(a, c, e, None) + 1.0)
+        return _scalar(a, c, e, None) + _ONE
 
     e, a, g = (x.ravel() for x in np.broadcast_arrays(
         np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float)))
     shape = np.broadcast_shapes(np.shape(eps), np.shape(alpha), np.shape(gamma))
     n = e.size
     out = np.empty(n)
-    chunk = min(16384, n)
+    chunk = min(_CHUNK, n)
     R = [np.empty(chunk, f32) for _ in range(9)]
     Q = [np.empty(chunk) for _ in range(9)]
     k = [np.array(x, f32) for x in _k32]
@@ -322,7 +329,7 @@ def mu0(eps, alpha, gamma):
             and eps > 0.0 and 0.0 <= alpha <= 1.0):
         c = gamma / (eps * 2.0)     # NaN, inf, gamma < 0: outside the range, validated below
         if _C_TINY <= c < _C_ASYM:
-            return _f64(_scalar(alpha, c, eps, None) + 1.0)
+            return _scalar(alpha, c, eps, None) + _ONE
     return _mu0_unchecked(*_checked(eps, alpha, gamma))
 
 
@@ -385,7 +392,7 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
             type(omega) is float:                  # scalars: no closures, no numpy
         c = gamma / (eps * 2.0)
         if _C_TINY <= c < _C_ASYM:
-            return _f64(_scalar(alpha, c, eps, omega * omega / 72.0))
+            return _scalar(alpha, c, eps, omega * omega / 72.0) * _ONE
     C_ASYM = 2.0 ** 200
 
     def asym(t, a, e, g, k):
@@ -426,7 +433,7 @@ def _sigma_c_unchecked(eps, alpha, gamma, omega=_TWO_PI):
             e, a, g = float(eps), float(alpha), float(gamma)
             c = g / (e * 2.0)
             if _C_TINY <= c < _C_ASYM:
-                return _f64(_scalar(a, c, e, e72))
+                return _scalar(a, c, e, e72) * _ONE
         return _mu0_unchecked(eps, alpha, gamma, _epilogue=epilogue)
     eps, alpha, gamma, omega = np.broadcast_arrays(
         np.asarray(eps, float), np.asarray(alpha, float), np.asarray(gamma, float),
@@ -468,8 +475,8 @@ def sigma_c(eps, alpha=None, gamma=None):
     if (type(eps) is float and type(alpha) is float and type(gamma) is float   # fast path
             and eps > 0.0 and 0.0 <= alpha <= 1.0):
         c = gamma / (eps * 2.0)     # NaN, inf, gamma < 0: outside the range, validated below
-        if _C_TINY <= c < _C_ASYM:
-            return _f64(_scalar(alpha, c, eps, _K_2PI))
+        if 2.0 ** -600 <= c < 2.0 ** 200:     # _C_TINY <= c < _C_ASYM, folded to constants
+            return _scalar(alpha, c, eps, _K_2PI) * _ONE
     if isinstance(eps, Params):
         if alpha is not None or gamma is not None:
             raise TypeError("sigma_c(params) takes no alpha or gamma: they are in the Params")

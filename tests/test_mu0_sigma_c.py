@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from galerkin_rod import mu0, sigma_c
 from galerkin_rod.energy import EnergyDensity
 
-from strategies import params
+from strategies import box_params, params
 
 LD = np.longdouble
 EPS_ALL = st.floats(1e-4, 10.0)
@@ -157,6 +157,44 @@ def test_sigma_c_matches_long_double_evaluation_of_eq_CC(prm):
     C13, C22, C33 = e * g / 2, e**2 / 12 * (a * e + 3 * g * m), e**3 * m**2 / 6
     ref = np.sqrt((LD(2 * math.pi) ** 2 * C22 + C11) * C33) / C13
     assert_ulps(sigma_c(*prm.as_tuple()), ref, n=8)
+
+
+def sigma_c_mpmath(eps, alpha, gamma, dps=50):
+    """Eq. (sigmac) with eq. (CC) as printed at the root of eq. (mu0) as printed, all in mpmath.
+
+    The root by bisection in mu (no float64 step anywhere); an independent route from
+    the library's quartic in ``t = mu0 - 1`` and its rearranged sigma formula.
+    """
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(dps):
+        e, a, g = (mpmath.mpf(float(x)) for x in (eps, alpha, gamma))
+        f = lambda m: m**4 - g / (2 * e) * m - (4 - 3 * a) / 2 * m * (m * m - 1) - 1
+        lo, hi = mpmath.mpf(1), mpmath.mpf(2)
+        while f(hi) <= 0:
+            lo, hi = hi, 2 * hi
+        for _ in range(4 * dps):
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if f(mid) > 0 else (mid, hi)
+        m = (lo + hi) / 2
+        C11 = 2 * (e + (3 * e + (g - (4 - 3 * a) * e) * m) / m**4)
+        C13, C22, C33 = e * g / 2, e**2 / 12 * (a * e + 3 * g * m), e**3 * m**2 / 6
+        return float(mpmath.sqrt((4 * mpmath.pi**2 * C22 + C11) * C33) / C13)
+
+
+@given(box_params())
+def test_sigma_c_scalar_and_array_match_mpmath_over_the_whole_box(prm):
+    """Both routes of sigma_c (the Python-float fast path and the chunked array kernel)
+    within 8 ulps of a 50-digit evaluation, over eps 0.005-1, alpha 0-1, gamma 0.01-1000;
+    the fast path returns an ``np.float64``."""
+    eps, alpha, gamma = prm.as_tuple()
+    ref = sigma_c_mpmath(eps, alpha, gamma)
+    scalar = sigma_c(eps, alpha, gamma)
+    assert type(scalar) is np.float64
+    array = sigma_c(np.array([eps, eps]), alpha, np.array([gamma, gamma]))
+    assert_ulps(scalar, ref, n=8)
+    assert_ulps(array[0], ref, n=8)
+    assert array[0] == array[1]
+    assert_close_ulps(scalar, array[0])
 
 
 TABLE1_GAMMA = [0.3, 0.5, 1, 2, 3, 4, 5, 6]
