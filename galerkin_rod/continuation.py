@@ -102,12 +102,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
-
 import numpy as np
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
+from .newton import (DENSE, LU, NewtonResult, amplitude_vector, batch_targets, bordered_newton,
+                     bordered_newton_batch, equilibrium_result, newton, residual_scale)
 from .params import check_scalar
 
 __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_branch"]
@@ -259,160 +259,9 @@ def _checked_int(name, value):
 
 
 # ============================================================================ Newton
-class NewtonResult(NamedTuple):
-    """Outcome of :func:`newton_equilibrium` (an immutable record; a named tuple, because the
-    batched correctors create one per target and a frozen dataclass costs 3 times more).
-
-    Attributes
-    ----------
-    converged : bool
-    status : str
-        ``"converged"``, ``"max_iter"``, ``"nan"`` (non-finite residual or
-        Jacobian), ``"singular"`` (the linear system could not be solved) or
-        ``"domain"`` (``d.gradient``/``d.hessian`` raised ValueError or
-        ArithmeticError, e.g. an iterate with mu <= 0).
-    reason : str
-        Human-readable explanation.
-    iterations : int
-        Linear solves performed.
-    residual : float
-        Last residual ``max(|gradient|, |constraint|)``.
-    a, sigma, eta : ndarray / float or None
-        The equilibrium; ``None`` unless ``converged`` (no unconverged numbers).
-    """
-
-    converged: bool
-    status: str
-    reason: str
-    iterations: int
-    residual: float
-    a: np.ndarray | None = None
-    sigma: float | None = None
-    eta: float | None = None
-
-
-#: Exceptions from ``d.gradient`` / ``d.hessian`` that mean "this iterate is
-#: outside the domain of the energy" (e.g. mu <= 0): the Newton solve fails
-#: with status ``"domain"`` instead of aborting the continuation.
-_EVAL_ERRORS = (ValueError, ArithmeticError)
-
-
-def _newton(residual, jacobian, z0, tol, max_iter, polish=False):
-    """Damped Newton on ``residual(z) = 0``; returns (z or None, status, reason, iters, res).
-
-    Each Newton step is halved (up to 5 times) until the residual
-    ``max |r|`` decreases; if no trial decreases it, the longest evaluable
-    step is taken.  With ``polish`` one extra step is taken after convergence
-    and kept if it does not increase the residual (quadratic convergence
-    makes it nearly free accuracy).
-    """
-    z = np.array(z0, dtype=float)
-    try:
-        r = residual(z)
-    except _EVAL_ERRORS as exc:
-        return None, "domain", _domain_reason(exc, 0), 0, math.inf
-    res = _maxabs(r)
-    for it in range(max_iter + 1):
-        if not math.isfinite(res):
-            return None, "nan", f"non-finite residual after {it} iterations", it, res
-        if res <= tol:
-            if polish and res > 0.0:
-                z, res = _polish(residual, jacobian, z, res)
-            return z, "converged", f"converged in {it} iterations (residual {res:.2e})", it, res
-        if it == max_iter:
-            break
-        try:
-            J = jacobian(z)
-        except _EVAL_ERRORS as exc:
-            return None, "domain", _domain_reason(exc, it), it, res
-        if not np.all(np.isfinite(J)):
-            return None, "nan", f"non-finite Jacobian after {it} iterations", it, res
-        try:
-            step = np.linalg.solve(J, r)
-        except np.linalg.LinAlgError:
-            return None, "singular", f"singular Jacobian after {it} iterations", it, res
-        if not np.all(np.isfinite(step)):
-            return None, "singular", f"ill-conditioned Jacobian after {it} iterations", it, res
-        trial = _damped_step(residual, z, step, res)
-        if isinstance(trial, Exception):
-            return None, "domain", _domain_reason(trial, it + 1), it + 1, res
-        z, r, res = trial
-    return None, "max_iter", (f"no convergence in {max_iter} iterations "
-                              f"(residual {res:.2e} > tol {tol:.1e})"), max_iter, res
-
-
-def _maxabs(r):
-    return float(np.max(np.abs(r))) if r.size else 0.0
-
-
-def _damped_step(residual, z, step, res):
-    """``(z_new, r_new, res_new)`` by step halving, or the evaluation error."""
-    fallback, error = None, None
-    for k in range(6):
-        z_try = z - 0.5 ** k * step
-        try:
-            r_try = residual(z_try)
-        except _EVAL_ERRORS as exc:
-            error = error or exc
-            continue
-        res_try = _maxabs(r_try)
-        if res_try < res:
-            return z_try, r_try, res_try
-        if fallback is None and math.isfinite(res_try):
-            fallback = (z_try, r_try, res_try)
-        if k == 0 and fallback is None:
-            fallback = (z_try, r_try, res_try)     # non-finite: reported by the caller
-    return fallback if fallback is not None else error
-
-
-def _domain_reason(exc, it):
-    return (f"the discretization could not be evaluated after {it} iterations "
-            f"({type(exc).__name__}: {exc})")
-
-
-def _polish(residual, jacobian, z, res, max_steps=6):
-    """Extra Newton steps while the residual at least halves (down to roundoff).
-
-    Near a branch point Newton converges only linearly, and the solution
-    error along the nearly singular direction scales like the square root of
-    the residual; driving the residual to roundoff is what makes event
-    locations there accurate.
-    """
-    r = None
-    for _ in range(max_steps):
-        try:
-            r = residual(z) if r is None else r
-            z1 = z - np.linalg.solve(jacobian(z), r)
-            r1 = residual(z1)
-        except (np.linalg.LinAlgError,) + _EVAL_ERRORS:
-            break
-        res1 = _maxabs(r1)
-        if not (np.all(np.isfinite(z1)) and res1 <= res):
-            break
-        improved = res1 < 0.5 * res
-        z, r, res = z1, r1, res1
-        if not improved or res == 0.0:
-            break
-    return z, res
-
-
-def _bordered(H, col, row, corner):
-    n = H.shape[0]
-    J = np.empty((n + 1, n + 1))
-    J[:n, :n], J[:n, n], J[n, :n], J[n, n] = H, col, row, corner
-    return J
-
-
-def residual_scale(d):
-    """``d.residual_scale`` (the scale of its gradient; 1 if it has none): tolerances on the
-    gradient are multiplied by it (see :attr:`galerkin_rod.galerkin.GalerkinRod.residual_scale`)."""
-    return float(getattr(d, "residual_scale", 1.0))
-
-
-def _amplitude_vector(d):
-    """``d.amplitude_vector`` as an array (an attribute or a zero-argument method)."""
-    ell = d.amplitude_vector
-    return np.asarray(ell() if callable(ell) else ell, dtype=float)
+#: below this size :func:`newton_equilibria` keeps the bordered Jacobians and solves them as
+#: one stack each step (one LAPACK call; Python overhead dominates there), above it LU factors.
+_BATCHED_BELOW = 64
 
 
 @single_threaded_blas
@@ -454,7 +303,6 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
         If ``a0`` does not have shape ``(d.size,)`` or a guess is not finite.
     """
     n = int(d.size)
-    tol = tol * residual_scale(d)
     a0 = np.array(a0, dtype=float)
     if a0.shape != (n,):
         raise ValueError(f"a0 has shape {a0.shape}; expected ({n},) = (d.size,)")
@@ -462,50 +310,17 @@ def newton_equilibrium(d, a0, sigma0, eta=None, *, tol=1e-10, max_iter=15, polis
     if not np.all(np.isfinite(a0)):
         raise ValueError("a0 contains non-finite values; give a finite initial guess")
     if eta is None:
-        z, status, reason, it, res = _newton(lambda a: np.asarray(d.gradient(a, sigma0), float),
-                                             lambda a: np.asarray(d.hessian(a, sigma0), float),
-                                             a0, tol, max_iter, polish)
+        z, status, reason, it, res = newton(lambda a: np.asarray(d.gradient(a, sigma0), float),
+                                            lambda a: np.asarray(d.hessian(a, sigma0), float),
+                                            a0, tol * residual_scale(d), max_iter, polish)
         if z is None:
             return NewtonResult(False, status, reason, it, res)
         return NewtonResult(True, status, reason, it, res, z, sigma0, float(d.amplitude(z)))
     eta = check_scalar("eta", eta)
-    ell = _amplitude_vector(d)
-
-    def residual(z):
-        return np.append(np.asarray(d.gradient(z[:n], z[n]), float), ell @ z[:n] - eta)
-
-    def jacobian(z):
-        return _bordered(np.asarray(d.hessian(z[:n], z[n]), float),
-                         np.asarray(d.gradient_sigma(z[:n]), float), ell, 0.0)
-
-    z, status, reason, it, res = _newton(residual, jacobian, np.append(a0, sigma0), tol, max_iter, polish)
-    if z is None:
-        return NewtonResult(False, status, reason, it, res)
-    return NewtonResult(True, status, reason, it, res, z[:n], float(z[n]), eta)
-
-
-def batch_targets(d, A0, sigma0, etas):
-    """``(A0, sigma0, etas)`` of a batched Newton call as float arrays ``(T, n), (T,), (T,)``.
-
-    Raises ValueError unless ``A0`` has ``d.size`` columns and every guess is finite
-    (``sigma0`` and ``etas`` broadcast to the ``T`` targets).
-    """
-    A0 = np.array(A0, dtype=float, ndmin=2)
-    T, n = A0.shape
-    if n != int(d.size):
-        raise ValueError(f"A0 has shape {A0.shape}; expected (T, {int(d.size)}) = (T, d.size)")
-    sigma0 = np.asarray(sigma0, dtype=float)
-    sigma0 = sigma0 if sigma0.shape == (T,) else np.array(np.broadcast_to(sigma0, (T,)))
-    etas = np.asarray(etas, dtype=float)
-    etas = etas if etas.shape == (T,) else np.array(np.broadcast_to(etas, (T,)))
-    if not math.isfinite(float(A0.sum()) + float(sigma0.sum())):
-        raise ValueError("A0 or sigma0 contains non-finite values; give finite initial guesses")
-    return A0, sigma0, etas
-
-
-#: below this size :func:`newton_equilibria` keeps the bordered Jacobians and solves them as
-#: one stack each step (one LAPACK call; Python overhead dominates there), above it LU factors.
-_BATCHED_BELOW = 64
+    ell = amplitude_vector(d)
+    out = bordered_newton(d, np.append(a0, sigma0), np.append(ell, 0.0),
+                          lambda z: ell @ z[:n] - eta, tol=tol, max_iter=max_iter, polish=polish)
+    return equilibrium_result(out, n, eta)
 
 
 @single_threaded_blas
@@ -542,138 +357,14 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     list of NewtonResult
         One per target; unconverged targets carry no state.
     """
-    import scipy.linalg
-
     A0, sigma0, etas = batch_targets(d, A0, sigma0, etas)
-    tol = tol * residual_scale(d)
-    T, n = A0.shape
-    ell = _amplitude_vector(d)
-    Z = np.empty((T, n + 1))
-    Z[:, :n], Z[:, n] = A0, sigma0
-
-    def residual(idx, Zi):
-        R = np.empty((len(idx), n + 1))
-        R[:, :n] = d.gradient_batch(Zi[:, :n], Zi[:, n])
-        R[:, n] = Zi[:, :n] @ ell - etas[idx]
-        return R
-
-    def factorise(idx):
-        # the grid evaluation of the last residual is reused (the batch methods cache it row
-        # by row), so a Jacobian costs only its assembly
-        Zi = Z[idx]
-        J = np.empty((len(idx), n + 1, n + 1))
-        J[:, :n, :n] = d.hessian_batch(Zi[:, :n], Zi[:, n])
-        J[:, :n, n] = d.gradient_sigma_batch(Zi[:, :n])
-        J[:, n, :n], J[:, n, n] = ell, 0.0
-        if not np.all(np.isfinite(J)):
-            raise np.linalg.LinAlgError("non-finite Jacobian")
-        if batched:                     # small systems: keep the matrices, one stacked solve
-            return J
-        return [scipy.linalg.lu_factor(Jt, check_finite=False) for Jt in J]
-
-    batched = n < _BATCHED_BELOW
-    iters = np.zeros(T, dtype=int)
-    reason, status = [""] * T, ["max_iter"] * T
-
-    def fail(targets, why, kind):
-        for t in targets:
-            if polish[t] < 0:                    # a polishing target keeps its converged state
-                reason[t], status[t] = why, kind
-            active[t] = False
-
-    try:
-        R = residual(np.arange(T), Z)
-    except _EVAL_ERRORS as exc:
-        return [NewtonResult(False, "domain", _domain_reason(exc, 0), 0, math.inf)] * T
-    res = np.max(np.abs(R), axis=1)
-    jac = np.empty((T, n + 1, n + 1)) if batched else [None] * T
-    has_jac = np.zeros(T, dtype=bool)
-    fresh = np.zeros(T, dtype=bool)      # the Jacobian was formed at the current state
-    half = np.ones(T)
-    polish = np.full(T, -1)              # -1: iterating; >= 0: polish steps since reaching tol
-    final = 1e-3 * tol                   # a state 1000 x below tol is not polished further
-    active = ~(res <= final)
-    while True:
-        polish[active & (polish < 0) & (res <= tol)] = 0
-        active &= ~((polish >= polish_steps) | (res <= final))
-        for t in np.flatnonzero(active & (polish < 0) & ((iters >= max_iter) | ~np.isfinite(res))):
-            fail([t], f"no convergence in {iters[t]} iterations (residual {res[t]:.2e} > tol "
-                      f"{tol:.1e})", "max_iter" if np.isfinite(res[t]) else "nan")
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        need = idx[~has_jac[idx]]
-        if need.size:
-            try:
-                f = factorise(need)
-            except (np.linalg.LinAlgError,) + _EVAL_ERRORS as exc:
-                fail(need, f"the Jacobian could not be formed or factorised ({exc})", "singular")
-                continue
-            if batched:
-                jac[need] = f
-            else:
-                for t, ft in zip(need, f):
-                    jac[t] = ft
-            has_jac[need] = fresh[need] = True
-        if batched:
-            try:
-                steps = np.linalg.solve(jac[idx], R[idx][:, :, None])[:, :, 0]
-            except np.linalg.LinAlgError as exc:
-                fail(idx, f"the Jacobian could not be factorised ({exc})", "singular")
-                continue
-        else:
-            steps = np.array([scipy.linalg.lu_solve(jac[t], R[t], check_finite=False) for t in idx])
-        trial = Z[idx] - half[idx, None] * steps
-        try:
-            Rt = residual(idx, trial)
-        except _EVAL_ERRORS as exc:
-            stale = idx[~fresh[idx]]
-            if stale.size:                      # retry with fresh Jacobians first
-                has_jac[stale] = False
-                continue
-            half[idx] *= 0.5
-            if np.all(half[idx] < 0.5 ** 5):
-                fail(idx, _domain_reason(exc, int(iters[idx].max())), "domain")
-            continue
-        rt = np.max(np.abs(Rt), axis=1)
-        old, pol = res[idx], polish[idx] >= 0
-        ok = np.isfinite(rt) & ((rt < old) | (pol & (rt <= old)))
-        halved = rt < 0.5 * old
-        acc = idx[ok]
-        Z[acc], R[acc], res[acc] = trial[ok], Rt[ok], rt[ok]
-        half[acc], fresh[acc] = 1.0, False
-        iters[idx[ok & ~pol]] += 1
-        polish[idx[ok & pol & halved]] += 1
-        polish[idx[pol & ~(ok & halved)]] = polish_steps     # polishing stalled or ended
-        has_jac[idx[ok & ~halved]] = False                   # slow contraction: refresh
-        rejected = idx[~ok & ~pol]
-        has_jac[rejected[~fresh[rejected]]] = False          # rejected chord step: refresh
-        halve = rejected[fresh[rejected]]                    # rejected Newton step: halve it
-        half[halve] *= 0.5
-        fail(halve[half[halve] < 0.5 ** 5], "no decrease of the residual after 5 step halvings",
-             "max_iter")
-    return batch_results(Z, res, iters, etas, res <= tol,
-                         lambda t, it, r: (status[t], reason[t] or "not converged"))
-
-
-def batch_results(Z, res, iters, etas, converged, failure):
-    """One NewtonResult per target of a batched Newton solve.
-
-    ``Z``: states ``(a, sigma)`` by row; ``res``, ``iters``: last residuals and
-    steps; ``converged``: booleans; ``failure(t, iterations, residual)`` gives
-    ``(status, reason)`` of an unconverged target, which carries no state.
-    """
-    n = Z.shape[1] - 1
-    out = []
-    for t in range(len(res)):
-        it, r = int(iters[t]), float(res[t])
-        if converged[t]:
-            out.append(NewtonResult(True, "converged", f"converged in {it} iterations "
-                                    f"(residual {r:.2e})", it, r, Z[t, :n].copy(),
-                                    float(Z[t, n]), float(etas[t])))
-        else:
-            out.append(NewtonResult(False, *failure(t, it, r), it, r))
-    return out
+    n = A0.shape[1]
+    ell = amplitude_vector(d)
+    out = bordered_newton_batch(d, np.column_stack([A0, sigma0]), np.append(ell, 0.0),
+                                lambda idx, Zi: Zi[:, :n] @ ell - etas[idx], tol=tol,
+                                max_iter=max_iter, polish_steps=polish_steps,
+                                solver=DENSE if n < _BATCHED_BELOW else LU)
+    return [equilibrium_result(o, n, float(e)) for o, e in zip(out, etas)]
 
 
 # ============================================================================ points
@@ -743,7 +434,7 @@ class _Tracer:
     def __init__(self, d, settings, direction, progress):
         self.d, self.s, self.direction, self.progress = d, settings, direction, progress
         self.n = int(d.size)
-        self.ell = _amplitude_vector(d)
+        self.ell = amplitude_vector(d)
         if self.ell.shape != (self.n,):
             raise ValueError(f"d.amplitude_vector has shape {self.ell.shape}; expected ({self.n},)")
         funcs = d.event_functions() if hasattr(d, "event_functions") else {}
@@ -826,17 +517,10 @@ class _Tracer:
         length = math.sqrt(self.dot(chord, chord))
         row = chord * self.weights / length
         z0 = p.z
-
-        def residual(z):
-            return np.append(np.asarray(self.d.gradient(z[:n], z[n]), float),
-                             row @ (z - z0) - theta * length)
-
-        def jacobian(z):
-            return np.vstack([np.column_stack([self.hess(z[:n], z[n]), self.gsig(z[:n])]), row])
-
         guess = _hermite(theta, lo, hi, lambda t: length * t / float(row @ t))
-        z, _, reason, _, _ = _newton(residual, jacobian, guess, self.s.newton_tol * residual_scale(self.d),
-                                     2 * self.s.newton_max_iter, polish=True)
+        z, _, reason, _, _ = bordered_newton(self.d, guess, row, lambda z: row @ (z - z0) - theta * length,
+                                             tol=self.s.newton_tol, max_iter=2 * self.s.newton_max_iter,
+                                             polish=True)
         if z is None:
             return None, reason
         jump = math.sqrt(self.dot(z - guess, z - guess))
@@ -1119,16 +803,8 @@ def _correct(tr, p, prev, ds):
     s, n = tr.s, tr.n
     t = tr.unit(p.z - prev.z) if s.predictor == "secant" and prev is not None else p.tau
     row, z0 = t * tr.weights, p.z
-
-    def residual(z):
-        return np.append(np.asarray(tr.d.gradient(z[:n], z[n]), float), row @ (z - z0) - ds)
-
-    def jacobian(z):
-        return np.vstack([np.column_stack([tr.hess(z[:n], z[n]), tr.gsig(z[:n])]), row])
-
-    z, _, reason, it, _ = _newton(residual, jacobian, z0 + ds * t, s.newton_tol * residual_scale(tr.d),
-                                  s.newton_max_iter,
-                                  polish=True)
+    z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
+                                          tol=s.newton_tol, max_iter=s.newton_max_iter, polish=True)
     if z is None:
         return None, reason
     tau = tr.tangent(z[:n], z[n], p.tau * tr.weights)
