@@ -63,10 +63,10 @@ import scipy.sparse.linalg
 
 from ._blas import single_threaded_blas
 from .analytic import critical_mode
-from .continuation import NewtonResult
 from .energy import EnergyDensity
 from .equilibrium import march_equilibria
 from .galerkin import RodFields, straight_state
+from .newton import Banded, Policy, bordered_newton, equilibrium_result
 from .params import Params, check_array, check_scalar, check_vector
 from .reduction import lyapunov_schmidt
 
@@ -80,6 +80,10 @@ __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order
 DENSE_PENCIL_MAX = 256
 #: Half bandwidth of the Hessian in the interleaved ordering.
 BANDS = 3
+
+#: :meth:`FiniteDifferenceRod.newton_banded`: Keller bordering on the banded Hessian, one polish.
+_KELLER = Banded(BANDS)
+_ONE_POLISH = Policy(polish_steps=1)
 
 _FIRST = ((0,), (1,), (2,))
 _PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
@@ -501,9 +505,10 @@ class FiniteDifferenceRod:
         The bordered system ``[[H, g_sigma], [l^T, 0]]`` is solved by block
         elimination (Keller's bordering algorithm) with one banded LU of ``H``
         per iteration, O(n); it is regular for ``eta != 0`` away from folds.
-        Same equations, tolerance and result type as
-        :func:`galerkin_rod.continuation.newton_equilibrium` (undamped, plus
-        one polishing step kept if it does not increase the residual).
+        Same equations, tolerance, damping and result type as
+        :func:`galerkin_rod.continuation.newton_equilibrium` (one Newton,
+        :func:`galerkin_rod.newton.solve`, with the :class:`~galerkin_rod.newton.Banded`
+        strategy), plus one polishing step kept if it does not increase the residual.
 
         Returns
         -------
@@ -512,45 +517,10 @@ class FiniteDifferenceRod:
         """
         eta = check_scalar("eta", eta)
         ell = self.amplitude_vector()
-        a, s = np.array(self._check_a(a0, "a0")), check_scalar("sigma0", sigma0)
-        res, it, polished = math.inf, 0, False
-        a_prev, s_prev = a, s
-        while True:
-            try:
-                g = self.gradient(a, s)
-            except ValueError as exc:
-                return NewtonResult(False, "domain", f"iterate outside the domain ({exc})", it, res)
-            r_eta = ell @ a - eta
-            new = max(float(np.max(np.abs(g))), abs(r_eta))
-            if not math.isfinite(new):
-                return NewtonResult(False, "nan", f"non-finite residual after {it} iterations", it, new)
-            if polished:
-                if new > res:
-                    a, s = a_prev, s_prev
-                else:
-                    res = new
-                break
-            res = new
-            if res <= tol:
-                polished = True
-            elif it >= max_iter:
-                return NewtonResult(False, "max_iter", f"no convergence in {max_iter} iterations "
-                                    f"(residual {res:.2e} > tol {tol:.1e})", it, res)
-            ab = self.hessian_banded(a, s)
-            try:
-                x = scipy.linalg.solve_banded((BANDS, BANDS), ab,
-                                              np.column_stack([g, self.gradient_sigma(a)]))
-            except (np.linalg.LinAlgError, ValueError):
-                if polished:
-                    break
-                return NewtonResult(False, "singular", f"singular Hessian after {it} iterations",
-                                    it, res)
-            ds = (ell @ x[:, 0] - r_eta) / (ell @ x[:, 1])
-            a_prev, s_prev = a, s
-            a, s = a - (x[:, 0] - ds * x[:, 1]), s - ds
-            it += 1
-        return NewtonResult(True, "converged", f"converged in {it} iterations (residual {res:.2e})",
-                            it, res, a, float(s), eta)
+        z0 = np.append(self._check_a(a0, "a0"), check_scalar("sigma0", sigma0))
+        out = bordered_newton(self, z0, np.append(ell, 0.0), lambda z: ell @ z[:-1] - eta, tol=tol,
+                              max_iter=max_iter, policy=_ONE_POLISH, solver=_KELLER)
+        return equilibrium_result(out, self.size, eta)
 
     @single_threaded_blas
     def equilibria(self, etas, *, step=0.03, tol=1e-10, max_iter=25, solver="banded"):

@@ -49,10 +49,12 @@ Linear algebra strategies
 -------------------------
 :data:`DENSE` (``numpy.linalg.solve``; the steps of a batch as one stacked
 solve), :data:`LU` (``scipy.linalg.lu_factor`` once per Jacobian, reused by
-chord steps) and :class:`Banded` (Keller's bordering algorithm: the bordered
+chord steps), :data:`BROYDEN` (dense, the chord Jacobian corrected by
+Broyden's rank-one update after each accepted step) and :class:`Banded` (Keller's bordering algorithm: the bordered
 system by block elimination on one banded solve of ``H`` with two right-hand
 sides, O(n), for finite differences).  A strategy provides ``finite(J)``,
-``factor(J)``, ``solve(factors, R)`` and, for the bordered drivers,
+``factor(J)``, ``solve(factors, R)``, ``updates`` (and then
+``update(J, dz, dr)``) and, for the bordered drivers,
 ``bordered(d, a, sigma, row)``.
 
 Using it from another solver
@@ -60,8 +62,12 @@ Using it from another solver
 :func:`newton` takes callbacks ``residual(z) -> (m,)`` and
 ``jacobian(z) -> (m, m)`` (any object the strategy can solve) and returns
 ``(z or None, status, reason, iterations, residual)`` with the semantics
-above; e.g. the orbit solver of :mod:`galerkin_rod.first_integrals` passes
-its residual and its finite-difference Jacobian.
+above.  A solver with an expensive Jacobian, e.g. the orbit solver of
+:mod:`galerkin_rod.first_integrals` (finite-difference Jacobian, Broyden
+updates while the residual halves), is ``newton(residual, fd_jacobian, z0,
+tol, max_iter, policy=Policy(chord=True), solver=BROYDEN)``; its domain
+error (an exception outside ``EVAL_ERRORS``) can be mapped to status
+``"domain"`` by raising ValueError from the residual.
 """
 from __future__ import annotations
 
@@ -71,7 +77,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["NewtonResult", "Policy", "SCALAR", "POLISHED", "BATCHED", "DENSE", "LU", "Banded",
+__all__ = ["NewtonResult", "Policy", "SCALAR", "POLISHED", "BATCHED", "DENSE", "LU", "BROYDEN",
+           "Banded",
            "solve", "newton", "bordered_newton", "bordered_newton_batch", "residual_scale",
            "amplitude_vector", "batch_targets", "equilibrium_result"]
 
@@ -145,6 +152,9 @@ BATCHED = Policy(chord=True, polish_steps=1, settled=1e-3, accept_stalled=False)
 class Dense:
     """``numpy.linalg.solve``; the steps of several targets as one stacked solve."""
 
+    #: whether a kept (chord) Jacobian is corrected after each accepted step (:meth:`update`)
+    updates = False
+
     @staticmethod
     def finite(J):
         return bool(np.all(np.isfinite(J)))
@@ -180,6 +190,16 @@ class _LU(Dense):
         return np.array([scipy.linalg.lu_solve(f, r, check_finite=False) for f, r in zip(factors, R)])
 
 
+class _Broyden(Dense):
+    """:data:`DENSE` whose chord Jacobian gets Broyden's rank-one update after each step."""
+
+    updates = True
+
+    @staticmethod
+    def update(J, dz, dr):
+        return J + np.outer(dr - J @ dz, dz) / float(dz @ dz)
+
+
 class Banded:
     """Keller's bordering algorithm on a banded ``H`` (LAPACK band storage, ``bands`` each side).
 
@@ -188,6 +208,8 @@ class Banded:
     ``s = (r_c - row_a . y) / (row_s - row_a . w)``, ``x = y - s w``.  Needs ``H`` regular
     (for the rod: ``eta != 0`` away from folds) and ``d.hessian_banded``.
     """
+
+    updates = False
 
     def __init__(self, bands):
         self.bands = (int(bands), int(bands))
@@ -217,6 +239,9 @@ class Banded:
 
 DENSE = Dense()
 LU = _LU()
+#: for Jacobians by finite differences (e.g. the orbit solver of first_integrals): with the
+#: chord policy a Jacobian is formed only when the updated one stops halving the residual
+BROYDEN = _Broyden()
 
 
 def bordered_matrix(H, col, row):
@@ -390,12 +415,15 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 ok = False
             if ok:
                 halved = new < 0.5 * old
+                keep = policy.chord and halved
+                if keep and solver.updates:
+                    g.jac = solver.update(g.jac, trial[k] - Z[t], rt - R[t])
                 Z[t], R[t], res[t] = trial[k], rt, new
                 if pol:
                     g.polish = g.polish + 1 if halved else policy.polish_steps
                 else:
                     g.it += 1
-                g.new_state(policy.chord and halved)
+                g.new_state(keep)
             elif pol:
                 g.polish = policy.polish_steps          # polishing stalled: keep the state
             elif not g.fresh:
@@ -451,7 +479,8 @@ def amplitude_vector(d):
     return np.asarray(ell() if callable(ell) else ell, dtype=float)
 
 
-def bordered_newton(d, z0, row, constraint, *, tol, max_iter, polish=False, solver=DENSE):
+def bordered_newton(d, z0, row, constraint, *, tol, max_iter, polish=False, policy=None,
+                    solver=DENSE):
     """``gradient(a, sigma) = 0``, ``constraint(z) = 0`` for ``z = (a, sigma)``, one target.
 
     ``row`` (length ``n + 1``) is the gradient of the linear ``constraint``, the last row of
@@ -464,7 +493,7 @@ def bordered_newton(d, z0, row, constraint, *, tol, max_iter, polish=False, solv
         return np.append(np.asarray(d.gradient(z[:n], z[n]), float), constraint(z))
 
     return newton(residual, lambda z: solver.bordered(d, z[:n], z[n], row), z0,
-                  tol * residual_scale(d), max_iter, polish, solver=solver)
+                  tol * residual_scale(d), max_iter, polish, policy=policy, solver=solver)
 
 
 def bordered_newton_batch(d, Z0, row, constraint, *, tol, max_iter, polish_steps=1, solver=DENSE):
