@@ -106,8 +106,9 @@ import numpy as np
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
-from .newton import (DENSE, LU, NewtonResult, amplitude_vector, batch_targets, bordered_newton,
-                     bordered_newton_batch, equilibrium_result, newton, residual_scale)
+from .newton import (DENSE, LU, NewtonResult, amplitude_vector, batch_targets, bordered_matrix,
+                     bordered_newton, bordered_newton_batch, equilibrium_result, newton,
+                     residual_scale)
 from .params import check_scalar
 
 __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_branch"]
@@ -465,9 +466,13 @@ class _Tracer:
     def gsig(self, a):
         return np.asarray(self.d.gradient_sigma(a), dtype=float)
 
+    def bordered(self, a, sigma, row):
+        """``[[H, g_sigma], [row]]`` at ``(a, sigma)`` (the Newton matrix of the corrector)."""
+        return DENSE.bordered(self.d, a, sigma, row)
+
     def tangent(self, a, sigma, row):
         """Unit tangent solving ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular)."""
-        J = np.vstack([np.column_stack([self.hess(a, sigma), self.gsig(a)]), row])
+        J = self.bordered(a, sigma, row)
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
         try:
@@ -485,7 +490,7 @@ class _Tracer:
                    {k: float(f(a, sigma)) for k, f in self.funcs.items()}, newton_iter=newton_iter)
         if tau is not None:
             p.fold = float(tau[-1])
-            J = np.vstack([np.column_stack([H, self.gsig(a)]), tau])
+            J = bordered_matrix(H, self.gsig(a), tau)
             sign, _ = np.linalg.slogdet(J)
             p.det_sign = float(sign) if sign != 0 else math.nan
         return p
@@ -550,7 +555,7 @@ class _Tracer:
         row = (q.z - p.z) * self.weights
 
         def logdet(a, sigma):
-            return np.linalg.slogdet(np.vstack([np.column_stack([self.hess(a, sigma), self.gsig(a)]), row]))
+            return np.linalg.slogdet(self.bordered(a, sigma, row))
 
         sign0, ref = logdet(p.a, p.sigma)
 
