@@ -157,7 +157,7 @@ class Dense:
 
     @staticmethod
     def finite(J):
-        return bool(np.all(np.isfinite(J)))
+        return bool(np.isfinite(J).all())
 
     @staticmethod
     def factor(J):
@@ -216,7 +216,7 @@ class Banded:
 
     @staticmethod
     def finite(J):
-        return all(bool(np.all(np.isfinite(x))) for x in J)
+        return all(bool(np.isfinite(x).all()) for x in J)
 
     @staticmethod
     def factor(J):
@@ -254,12 +254,22 @@ def bordered_matrix(H, col, row):
 
 # ============================================================================ the iteration
 def _maxabs(r):
-    return float(np.max(np.abs(r))) if r.size else 0.0
+    return float(np.abs(r).max()) if r.size else 0.0
+
+
+def _maxabs_rows(V):
+    """``max |V[k]|`` of each row of an array, as a list."""
+    return np.abs(V).max(axis=1).tolist() if V.shape[1] else [0.0] * len(V)
 
 
 def _domain_reason(exc, it):
     return (f"the discretization could not be evaluated after {it} iterations "
             f"({type(exc).__name__}: {exc})")
+
+
+def _rows(X, idx):
+    """``X[idx]`` (a view for one row)."""
+    return X[idx[0]:idx[0] + 1] if len(idx) == 1 else X[idx]
 
 
 def _evaluate(fn, idx, Zi):
@@ -324,24 +334,32 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
     tg = [_Target() for _ in range(T)]
     final = policy.settled * tol
     vals, errs = _evaluate(residual, list(range(T)), Z)
-    for t in range(T):
-        if errs and errs[t] is not None:
+    if errs is None:
+        R[:], res = vals, _maxabs_rows(vals)
+    for t in range(T) if errs else ():
+        if errs[t] is not None:
             tg[t].status, tg[t].reason = "domain", _domain_reason(errs[t], 0)
         else:
             R[t] = vals[t]
             res[t] = _maxabs(R[t])
 
+    failed = [0]                           # targets ended by fail() so far
+
     def fail(t, status, reason, it=None):
         g = tg[t]
+        failed[0] += 1
         if g.polish >= 0:                  # a polishing target keeps its converged state
             g.status = "converged"
         else:
             g.status, g.reason = status, reason
             g.it = g.it if it is None else it
 
-    active = [t for t in range(T) if tg[t].status is None]
-    while active:
-        todo = []
+    def alive(targets, before):
+        return targets if failed[0] == before else [t for t in targets if tg[t].status is None]
+
+    todo = [t for t in range(T) if tg[t].status is None]
+    while todo:
+        active, todo, need = todo, [], []
         for t in active:
             g, r = tg[t], res[t]
             if g.polish < 0:
@@ -358,25 +376,29 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 g.status = "converged"
                 continue
             todo.append(t)
-        need = [t for t in todo if tg[t].jac is None]
+            if g.jac is None:
+                need.append(t)
+        before = failed[0]
         if need:
-            Js, errs = _evaluate(jacobian, need, Z[need])
+            Js, errs = _evaluate(jacobian, need, _rows(Z, need))
+            finite = (np.isfinite(Js).reshape(len(need), -1).all(axis=1).tolist()
+                      if isinstance(Js, np.ndarray) else
+                      [J is not None and solver.finite(J) for J in Js] if Js is not None else ())
             for k, t in enumerate(need):
                 g = tg[t]
                 if errs and errs[k] is not None:
                     fail(t, "domain", _domain_reason(errs[k], g.it))
-                elif not solver.finite(Js[k]):
+                elif not finite[k]:
                     fail(t, "nan", f"non-finite Jacobian after {g.it} iterations")
                 else:
                     try:
                         g.jac, g.fresh, g.step = solver.factor(Js[k]), True, None
                     except np.linalg.LinAlgError:
                         fail(t, "singular", f"singular Jacobian after {g.it} iterations")
-        todo = [t for t in todo if tg[t].status is None]
-        unsolved = [t for t in todo if tg[t].step is None]
+        unsolved = [t for t in alive(todo, before) if tg[t].step is None]
         if unsolved:
             try:
-                steps = solver.solve([tg[t].jac for t in unsolved], R[unsolved])
+                steps = solver.solve([tg[t].jac for t in unsolved], _rows(R, unsolved))
             except np.linalg.LinAlgError:
                 steps = []
                 for t in unsolved:
@@ -384,32 +406,35 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                         steps.append(solver.solve([tg[t].jac], R[[t]])[0])
                     except np.linalg.LinAlgError:
                         steps.append(None)
-            for t, s in zip(unsolved, steps):
+            finite = (np.isfinite(steps).all(axis=1).tolist() if isinstance(steps, np.ndarray)
+                      else [s is not None and bool(np.isfinite(s).all()) for s in steps])
+            for t, s, fin in zip(unsolved, steps, finite):
                 g = tg[t]
                 if s is None:
                     fail(t, "singular", f"singular Jacobian after {g.it} iterations")
-                elif not np.all(np.isfinite(s)):
+                elif not fin:
                     fail(t, "singular", f"ill-conditioned Jacobian after {g.it} iterations")
                 else:
                     g.step = s
-            todo = [t for t in todo if tg[t].status is None]
+        todo = alive(todo, before)
         if not todo:
-            active = [t for t in active if tg[t].status is None]
-            continue
+            break
         if len(todo) == 1:
             g = tg[todo[0]]
             trial = (Z[todo[0]] - g.half * g.step)[None]
         else:
             trial = Z[todo] - np.array([tg[t].half for t in todo])[:, None] * np.array(
                 [tg[t].step for t in todo])
+        before = failed[0]
         vals, errs = _evaluate(residual, todo, trial)
+        news = _maxabs_rows(vals) if errs is None else None
         for k, t in enumerate(todo):
             g, old = tg[t], res[t]
             pol = g.polish >= 0
             exc = errs[k] if errs else None
             if exc is None:
                 rt = vals[k]
-                new = _maxabs(rt)
+                new = news[k] if news is not None else _maxabs(rt)
                 ok = math.isfinite(new) and (new < old or (pol and new <= old))
             else:
                 ok = False
@@ -444,7 +469,7 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                     else:
                         fail(t, "max_iter", f"no decrease of the residual after {MAX_HALVINGS} "
                                             "step halvings")
-        active = [t for t in active if tg[t].status is None]
+        todo = alive(todo, before)
     out = []
     for t, g in enumerate(tg):
         if g.status == "converged":
