@@ -72,7 +72,7 @@ error (an exception outside ``EVAL_ERRORS``) can be mapped to status
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -545,10 +545,8 @@ def bordered_newton_batch(d, Z0, row, constraint, *, tol, max_iter, polish_steps
         J[:, n] = row
         return J
 
-    policy = Policy(chord=BATCHED.chord, polish_steps=int(polish_steps), settled=BATCHED.settled,
-                    accept_stalled=BATCHED.accept_stalled)
     return solve(residual, jacobian, Z0, tol=tol * residual_scale(d), max_iter=max_iter,
-                 policy=policy, solver=solver)
+                 policy=replace(BATCHED, polish_steps=int(polish_steps)), solver=solver)
 
 
 def batch_targets(d, A0, sigma0, etas):
