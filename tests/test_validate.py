@@ -64,3 +64,80 @@ def test_every_validation_script_declares_claims():
         if script.name.startswith(("_", "derive_")):
             continue
         assert "claims" in script.read_text(), script.name
+
+
+@pytest.fixture
+def phase_diagram(monkeypatch):
+    """validation/phase_diagram.py as a module (it imports ``_claims`` from its folder)."""
+    import importlib
+    monkeypatch.syspath_prepend(str(VALIDATION))
+    return importlib.import_module("phase_diagram")
+
+
+def _phase_results():
+    import json
+    with open(VALIDATION / "results" / "phase_diagram.json") as fh:
+        return json.load(fh)
+
+
+def test_phase_diagram_plot_inputs_match_what_the_full_run_stored(phase_diagram):
+    """--plot-only rebuilds the full run's arrays: the branch map in (eps, alpha, gamma)
+    order (checked against the boundary re-check's own indices and the per-alpha counts)
+    and closed-form maps whose statistics equal the stored ones."""
+    import numpy as np
+    pd, res = phase_diagram, _phase_results()
+    d = pd.plot_inputs(res)
+    n_eps, n_gam = len(res["branch_grid"]["eps"]), len(res["branch_grid"]["gamma"])
+    assert d["first"].shape == (n_eps, len(pd.ALPHAS), n_gam)
+    assert pd.counts(d["first"]) == res["branch_counts_all"]
+    for row in res["boundary_check"]["points"]:
+        i, k, j = row["index"]
+        assert d["first"][i, k, j] == row["first_coarse"]
+        assert (d["branch_eps"][i], pd.ALPHAS[k], d["branch_gamma"][j]) == \
+            (row["params"]["eps"], row["params"]["alpha"], row["params"]["gamma"])
+    assert d["sigma_c"].shape == (len(res["closed_form_grid"]["eps"]), len(pd.ALPHAS),
+                                  len(res["closed_form_grid"]["gamma"]))
+    from galerkin_rod.analytic import sigma_c   # the array kernel, on the maps' own coordinates
+    E, A, G = np.meshgrid(d["eps"], pd.ALPHAS, d["gamma"], indexing="ij")
+    np.testing.assert_allclose(d["sigma_c"], sigma_c(E, A, G), rtol=1e-12)
+    for k, a in enumerate(res["alphas"]):
+        v = res["per_alpha"][str(a)]
+        s, b = d["sigma_c"][:, k, :], d["beta2"][:, k, :]
+        assert pd.counts(d["first"][:, k, :]) == v["branch_counts"]
+        assert np.mean(s < 0.5) == v["fraction_sigma_c_below_half"]
+        assert np.mean(s < 1.0) == v["fraction_sigma_c_below_one"]
+        np.testing.assert_allclose([s.min(), s.max()], v["sigma_c_range"], rtol=1e-12)
+        np.testing.assert_allclose([b.min(), b.max()], v["beta2_range"], rtol=1e-12)
+    assert int(d["unlocated"].sum()) == res["branch_classified_with_unlocated_events"]
+
+
+def test_phase_diagram_unlocated_marks_from_the_stored_flags(phase_diagram):
+    """'?' cells come from the stored ``located`` flags; without them only a recorded
+    count of 0 lets the figure omit them, otherwise they are reported unavailable."""
+    import copy
+    import numpy as np
+    pd, res = phase_diagram, _phase_results()
+    for v in res["per_alpha"].values():
+        v.pop("located", None)
+    old = copy.deepcopy(res)
+    old["branch_classified_with_unlocated_events"] = 3
+    assert pd.plot_inputs(old)["unlocated"] is None
+    first = np.array(res["per_alpha"]["0.5"]["branch_first"])
+    i, j = np.argwhere(first == pd.FIRST_ELLIPTICITY)[0]
+    for v in res["per_alpha"].values():
+        v["located"] = [[1.0] * len(r) for r in v["branch_first"]]
+    res["per_alpha"]["0.5"]["located"][i][j] = 0.0
+    res["per_alpha"]["0.0"]["located"][0][0] = None            # a branch that raised
+    unloc = pd.plot_inputs(res)["unlocated"]
+    expected = np.zeros(unloc.shape, dtype=bool)
+    expected[i, 1, j] = True
+    expected[0, 0, 0] = res["per_alpha"]["0.0"]["branch_first"][0][0] in (1.0, 2.0)
+    assert np.array_equal(unloc, expected)
+
+
+def test_phase_diagram_plot_only_redraws_from_the_json(phase_diagram, monkeypatch, tmp_path):
+    import _claims
+    shutil.copy(VALIDATION / "results" / "phase_diagram.json", tmp_path / "phase_diagram.json")
+    monkeypatch.setattr(_claims, "OUT", tmp_path)
+    phase_diagram.main(["--plot-only"])
+    assert (tmp_path / "phase_diagram.png").stat().st_size > 10000

@@ -52,8 +52,11 @@ def figure(name):
 
 
 def finish(fig, path, claims):
-    """Lay out and save the figure, then print the claim rows."""
-    fig.tight_layout()
+    """Lay out and save the figure, then print the claim rows.
+
+    A figure made with a layout engine (e.g. ``layout="constrained"``) keeps it."""
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.savefig(path, dpi=120)
     for row in claims:
         print(row)

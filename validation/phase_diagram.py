@@ -29,10 +29,15 @@ vectorised closed forms (:func:`galerkin_rod.analytic.sigma_c`,
   circled when that re-check could only bracket its events; "?" marks cells
   whose own events were only bracketed).
 
-Run from the repository root (about 1 min on 2 cores with the defaults, 12 x 12
-branches per alpha)::
+Run from the repository root (about 13 min on 2 cores with the defaults, 12 x 12
+branches per alpha; ``wall_s`` in the JSON: 775 s in the last run)::
 
     python validation/phase_diagram.py [--workers 2] [--n-branch 12] [--n-modes 16] [--n-check 32]
+
+``--plot-only`` redraws the PNG from the saved JSON: the branch map, its
+``located`` flags and the boundary re-check are read back, the closed-form
+maps (not stored) are recomputed by the same :func:`closed_form_maps`.  The
+full run draws through the same route, after writing the JSON.
 """
 from __future__ import annotations
 
@@ -43,7 +48,7 @@ import time
 
 import numpy as np
 
-from _claims import claim, figure, finish, write
+from _claims import claim, figure, finish, load_results, write
 
 from galerkin_rod.analytic import sigma_c
 from galerkin_rod.pitchfork import beta2 as beta2_closed_form
@@ -155,42 +160,94 @@ def summarise(sc, b2, br, cat):
             "branch_first": c.tolist(),
             "eta_crease": br.values[:, k, :, 1].tolist(),
             "eta_ellipticity": br.values[:, k, :, 3].tolist(),
+            "located": br.values[:, k, :, 5].tolist(),   # 1: events located, 0: bracketed
         }
     return per_alpha
 
 
-def plot(sc, b2, br, cat, n_modes, check, claims):
+#: Display labels (mathtext) of the branch-map categories; the keys stay the JSON's names.
+CATEGORY_LABELS = {"neither": "neither (branch completed)", "crease first": "crease first",
+                   "ellipticity first": "ellipticity first",
+                   "sigma_c out of range": r"$\sigma_c \notin (-1, 1)$: no branch traced",
+                   "branch failed": "branch failed"}
+CATEGORY_COLORS = ["#bbbbbb", "#d95f02", "#1b9e77", "#ffffff", "#000000"]
+
+
+def plot_inputs(res):
+    """What :func:`plot` draws, rebuilt from a results dict (``phase_diagram.json``).
+
+    The branch map, its ``located`` flags and the boundary re-check come from
+    ``res``; the closed-form maps, which the JSON does not store, are
+    recomputed by :func:`closed_form_maps` (serially, about 1 s) on the stored
+    fine grid.  ``unlocated`` marks the classified cells whose own events were
+    only bracketed ("?" in the figure); results written before the ``located``
+    flags were stored give ``None`` there unless they record that no such cell
+    exists.
+    """
+    if [float(a) for a in res["alphas"]] != list(ALPHAS):
+        raise ValueError(f"results alphas = {res['alphas']} do not match ALPHAS = {list(ALPHAS)}")
+    eps, gamma = (np.array(res["closed_form_grid"][k], dtype=float) for k in ("eps", "gamma"))
+    beps, bgam = (np.array(res["branch_grid"][k], dtype=float) for k in ("eps", "gamma"))
+    sc, b2, _ = closed_form_maps(None, eps, gamma)
+    pa = [res["per_alpha"][str(a)] for a in res["alphas"]]
+    cat = np.stack([np.array(v["branch_first"], dtype=float) for v in pa], axis=1)
+    if cat.shape != (beps.size, len(ALPHAS), bgam.size):
+        raise ValueError(f"branch_first has shape {cat.shape}, expected "
+                         f"{(beps.size, len(ALPHAS), bgam.size)} (eps, alpha, gamma)")
+    unknown = set(np.unique(cat)) - set(CATEGORIES.values())
+    if unknown:
+        raise ValueError(f"branch_first holds codes {sorted(unknown)} outside CATEGORIES {CATEGORIES}")
+    classified = np.isin(cat, (FIRST_CREASE, FIRST_ELLIPTICITY))
+    if all("located" in v for v in pa):     # null (NaN) where the branch raised
+        located = np.stack([np.array(v["located"], dtype=float) for v in pa], axis=1)
+        unlocated = classified & (located != 1)
+    elif res.get("branch_classified_with_unlocated_events") == 0:
+        unlocated = np.zeros(cat.shape, dtype=bool)
+    else:
+        unlocated = None
+    return {"eps": eps, "gamma": gamma, "sigma_c": sc.values, "beta2": b2.values,
+            "branch_eps": beps, "branch_gamma": bgam, "first": cat, "unlocated": unlocated,
+            "n_modes": res["branches"]["n_modes"], "check": res["boundary_check"]}
+
+
+def plot(res, claims):
+    """Draw ``results/phase_diagram.png`` from the results dict (the full run and
+    ``--plot-only`` both come here, so they draw the same figure)."""
     from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm, SymLogNorm
+    from matplotlib.lines import Line2D
+    d = plot_inputs(res)
     plt, path = figure("phase_diagram")
 
-    eps, gamma = sc.coords["eps"], sc.coords["gamma"]
-    beps, bgam = br.coords["eps"], br.coords["gamma"]
-    fig, axes = plt.subplots(len(ALPHAS), 3, figsize=(15, 4.2 * len(ALPHAS)))
-    bmax = float(np.nanmax(np.abs(b2.values)))
-    bmin = float(np.nanmin(np.abs(b2.values)))
-    colors = ["#bbbbbb", "#d95f02", "#1b9e77", "#ffffff", "#000000"]
-    cmap = ListedColormap(colors)
-    norm = BoundaryNorm(np.arange(-0.5, len(colors)), cmap.N)
+    eps, gamma, beps, bgam = d["eps"], d["gamma"], d["branch_eps"], d["branch_gamma"]
+    check, cat, unlocated = d["check"], d["first"], d["unlocated"]
+    fig, axes = plt.subplots(len(ALPHAS), 3, figsize=(15, 4.1 * len(ALPHAS) + 1.0),
+                             layout="constrained")
+    bmax = float(np.nanmax(np.abs(d["beta2"])))
+    bmin = float(np.nanmin(np.abs(d["beta2"])))
+    cmap = ListedColormap(CATEGORY_COLORS)
+    norm = BoundaryNorm(np.arange(-0.5, len(CATEGORY_COLORS)), cmap.N)
+    marks = {"same": False, "changed": False, "bracketed": False, "unlocated": False}
     for k, a in enumerate(ALPHAS):
-        s, b = sc.values[:, k, :], b2.values[:, k, :]
+        s, b = d["sigma_c"][:, k, :], d["beta2"][:, k, :]
         ax = axes[k, 0]
         m = ax.pcolormesh(gamma, eps, np.minimum(s, 2.0), shading="auto", cmap="viridis")
         ax.contour(gamma, eps, s, levels=[0.5, 1.0], colors=["w", "r"], linewidths=1.5)
-        fig.colorbar(m, ax=ax, label="sigma_c (eq. (wtot) units; clipped at 2)")
-        ax.set_title(f"alpha = {a}: sigma_c, eq. (sigmac) (white 1/2, red 1)")
+        fig.colorbar(m, ax=ax, label=r"$\sigma_c$ (eq. (wtot) units; clipped at 2)")
+        ax.set_title(rf"$\alpha = {a:g}$: $\sigma_c$, eq. (sigmac) (white: 1/2, red: 1)")
         ax = axes[k, 1]
         if np.all(b < 0):   # subcritical everywhere: show the size on a log scale
             m = ax.pcolormesh(gamma, eps, -b, shading="auto", cmap="Blues",
                               norm=LogNorm(vmin=bmin, vmax=bmax))
-            label = "-beta''(0)"
+            label = r"$-\beta''(0)$"
         else:
             m = ax.pcolormesh(gamma, eps, b, shading="auto", cmap="coolwarm",
                               norm=SymLogNorm(linthresh=1.0, vmin=-bmax, vmax=bmax))
             ax.contour(gamma, eps, b, levels=[0.0], colors="k")
-            label = "beta''(0)"
+            label = r"$\beta''(0)$"
         ax.contour(gamma, eps, s, levels=[0.5, 1.0], colors=["k", "k"], linestyles=[":", "--"])
         fig.colorbar(m, ax=ax, label=label + ", corrected eq. (bpp)")
-        ax.set_title(f"alpha = {a}: beta''(0) ({'all < 0' if np.all(b < 0) else 'sign changes'})")
+        ax.set_title(rf"$\alpha = {a:g}$: $\beta''(0)$ "
+                     + ("(negative everywhere)" if np.all(b < 0) else "(sign changes)"))
         ax = axes[k, 2]
         ax.pcolormesh(bgam, beps, cat[:, k, :], shading="nearest", cmap=cmap, norm=norm,
                       edgecolors="0.7", linewidth=0.3)
@@ -200,21 +257,46 @@ def plot(sc, b2, br, cat, n_modes, check, claims):
                 e_, g_ = row["params"]["eps"], row["params"]["gamma"]
                 same = row["first_fine"] == row["first_coarse"]
                 ax.plot(g_, e_, "k." if same else "kx", ms=4 if same else 8)
+                marks["same" if same else "changed"] = True
                 if not same and not row.get("located_fine"):
                     ax.plot(g_, e_, "o", mfc="none", mec="k", ms=11)
-        unloc = np.isin(cat[:, k, :], (FIRST_CREASE, FIRST_ELLIPTICITY)) & (br.values[:, k, :, 5] != 1)
-        for i, j in np.argwhere(unloc):
-            ax.text(bgam[j], beps[i], "?", ha="center", va="center", fontsize=9)
-        ax.set_title(f"alpha = {a}: first limit on the branch, N = {n_modes}\n"
-                     f"(x: class differs at N = {check['n_modes']}, circled if only bracketed)",
-                     fontsize=10)
+                    marks["bracketed"] = True
+        if unlocated is not None:
+            for i, j in np.argwhere(unlocated[:, k, :]):
+                ax.text(bgam[j], beps[i], "?", ha="center", va="center", fontsize=9)
+                marks["unlocated"] = True
+        ax.set_title(rf"$\alpha = {a:g}$: first limit on the branch, $N = {d['n_modes']}$")
         for ax in axes[k]:
             ax.set_xscale("log")
-            ax.set_xlabel("gamma")
-            ax.set_ylabel("eps")
-    handles = [plt.Rectangle((0, 0), 1, 1, fc=c, ec="0.5") for c in colors]
-    axes[0, 2].legend(handles, list(CATEGORIES), loc="upper left", fontsize=7, framealpha=0.9)
-    fig.suptitle("Phase diagram (dotted: sigma_c = 1/2, dashed: sigma_c = 1; docs/errata.md row 28)")
+            ax.set_xlabel(r"$\gamma$")
+            ax.set_ylabel(r"$\varepsilon$")
+    n_fine = check["n_modes"]
+    x_mark = Line2D([], [], ls="", marker="x", color="k", ms=8)
+    groups = [   # legend columns: categories, contours, re-check marks (only those drawn)
+        [(plt.Rectangle((0, 0), 1, 1, fc=c, ec="0.5"), CATEGORY_LABELS[name])
+         for c, name in zip(CATEGORY_COLORS, CATEGORIES)],
+        [(Line2D([], [], color="k", ls=":"), r"$\sigma_c = 1/2$"),
+         (Line2D([], [], color="k", ls="--"), r"$\sigma_c = 1$")],
+        [(h, lab) for key, h, lab in (
+            ("same", Line2D([], [], ls="", marker=".", color="k", ms=4),
+             f"boundary cell re-traced at $N = {n_fine}$: same class"),
+            ("changed", x_mark, f"class differs at $N = {n_fine}$"),
+            ("bracketed", (x_mark, Line2D([], [], ls="", marker="o", mfc="none", mec="k", ms=11)),
+             f"class differs, $N = {n_fine}$ events only bracketed"),
+            ("unlocated", Line2D([], [], ls="", marker="$?$", color="k", ms=7),
+             f"events only bracketed at $N = {d['n_modes']}$")) if marks[key]]]
+    groups = [groups[0][:3], groups[0][3:]] + groups[1:]
+    rows = max(len(g) for g in groups)
+    blank = (plt.Rectangle((0, 0), 1, 1, fc="none", ec="none"), "")
+    entries = [e for g in groups if g for e in g + [blank] * (rows - len(g))]
+    fig.legend([h for h, _ in entries], [lab for _, lab in entries], loc="outside lower center",
+               ncol=len(entries) // rows, fontsize=9, frameon=False)  # a tuple handle: its markers overlaid
+    title = (rf"Phase diagram over $(\varepsilon, \gamma)$ for $\alpha = "
+             rf"{', '.join(f'{a:g}' for a in ALPHAS)}$; branch map (right) at $N = {d['n_modes']}$ "
+             r"modes (docs/errata.md row 28)")
+    if unlocated is None:
+        title += '\n"?" marks unavailable: these results predate the stored located flags'
+    fig.suptitle(title)
     finish(fig, path, claims)
     plt.close(fig)
 
@@ -237,7 +319,13 @@ def main(argv=None):
     ap.add_argument("--n-modes", type=int, default=16)
     ap.add_argument("--n-check", type=int, default=32,
                     help="modes for re-classifying the cells on the crease/ellipticity boundary")
+    ap.add_argument("--plot-only", action="store_true",
+                    help="redraw the PNG from the saved JSON (recomputes only the closed forms, ~1 s)")
     args = ap.parse_args(argv)
+    if args.plot_only:
+        res = load_results("phase_diagram")
+        plot(res, res.get("claims", []))
+        return
     eps_f, gam_f = grid(57, 80)
     eps_b, gam_b = grid(args.n_branch, args.n_branch)
     t0 = time.perf_counter()
@@ -268,7 +356,7 @@ def main(argv=None):
     }
     claims = make_claims(result, sc, b2, cat, sc_b, check)
     write("phase_diagram", finite_or_none(result), claims)
-    plot(sc, b2, br, cat, args.n_modes, check, claims)
+    plot(load_results("phase_diagram"), claims)   # what --plot-only draws, by construction
     print(json.dumps({"counts": result["branch_counts_all"], "closed_forms": cf_info,
                       "branches": br_info, "boundary_checked": check["checked"],
                       "boundary_changed": check["changed"],
