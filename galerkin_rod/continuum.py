@@ -144,15 +144,25 @@ def _fits(m, eta, sigma, windows, models=None):
     return out
 
 
+def _guess_of(o):
+    """The solver's guess from an orbit: ``(mu_min, M, sigma)``, plus the log of the level gap
+    if the orbit was solved in the saddle chart (:meth:`FirstIntegralRod._saddle_chart`)."""
+    gap = o.extra.get("log_gap")
+    return (o.mu_min, o.M, o.sigma) + (() if gap is None else (gap,))
+
+
 def _predict(pts, target, by):
-    """``(mu_min, M, sigma)`` at ``target`` by Lagrange extrapolation through the last points.
+    """The guess (:func:`_guess_of`) at ``target`` by Lagrange extrapolation through the last
+    points.
 
     ``by`` is ``"eta"`` or ``"sigma"``: the parameter the march prescribes.
     """
     last = pts[-3:]
     e = [p[0] if by == "eta" else p[1].sigma for p in last]
-    z = [np.array([o.mu_min, o.M, o.sigma]) for _, o in last]
-    g = np.zeros(3)
+    z = [np.array(_guess_of(o)) for _, o in last]
+    if len({zi.size for zi in z}) > 1:        # charts differ: extrapolate what they share
+        z = [zi[:3] for zi in z]
+    g = np.zeros(z[0].size)
     for i, zi in enumerate(z):
         w = 1.0
         for j, ej in enumerate(e):
@@ -276,12 +286,11 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
     # changes the estimate by more than QUADRATURE_TOL, the whole window moves to the finer set
     def solved_on(n, points):
         r = FirstIntegralRod(params, surface=surface, n_nodes=n)
-        r._jacobian_last = rod._jacobian_last       # the same equations, another quadrature
         out = []
         for e, o in points:
+            r.adopt(o, rod)                         # the same equations, another quadrature
             try:
-                out.append(_solve_at(r, by, e if by == "eta" else o.sigma,
-                                     (o.mu_min, o.M, o.sigma)))
+                out.append(_solve_at(r, by, e if by == "eta" else o.sigma, _guess_of(o)))
             except FirstIntegralError as exc:
                 raise FirstIntegralError(f"the {n}-node quadrature failed near the ellipticity "
                                          f"limit (at eta = {e:.10g}): {exc}") from None
@@ -316,7 +325,7 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
 
 #: Legendre margins of the branch points tried, in order, as seeds of the continuum march
 #: (a margin of 0.3 leaves the march enough points to fit; 0.15 is the last resort).
-SEED_MARGINS = (0.3, 0.5, 0.15)
+SEED_MARGINS = (0.3, 0.5, 0.15, 0.9)
 
 
 def _seeds(branch, upto):
@@ -369,7 +378,7 @@ def end_at_continuum(d, branch):
     label = f"the {n_modes}-mode problem" if n_modes else "the discrete problem"
     disc_msg = (f"{label} loses strong ellipticity here (located to its bracket on the discrete "
                 f"problem); not a continuum event: see the continuum 'ellipticity' event")
-    lim, failures = None, []
+    lim, failures, seed, by_sigma = None, [], None, False
     for i in _seeds(branch, disc.index):
         f = d.fields(branch.solutions[i])
         sig = float(branch.sigma[i])
@@ -383,6 +392,7 @@ def end_at_continuum(d, branch):
                                         f.mu, f.mu_x, f.theta_x, sig), surface=d.surface,
                                     eta_hi=None if by_sigma else abs(disc.eta),
                                     sigma_hi=disc.sigma if by_sigma else None)
+            seed = i
             break
         except FirstIntegralError as exc:
             failures.append(f"seed eta = {branch.eta[i]:.6g}: {exc}")
@@ -404,8 +414,16 @@ def end_at_continuum(d, branch):
         "eta": eta_e, "sigma": lim.sigma, "eta_error": lim.eta_error, "sigma_error": lim.sigma_error,
         "last_smooth_eta": sign * lim.last_orbit_eta, "last_margin": lim.last_margin,
         "first_integral_solves": lim.n_solves, "method": "continuum.ellipticity_limit"})
-    eta = np.abs(branch.eta)
-    if abs(disc.eta) < lim.eta:
+    # order along the branch by the parameter the march prescribed: sigma, monotone from the
+    # seed to the N-mode event (the branch may fold in eta before its end), else |eta|
+    if by_sigma:
+        direction = np.sign(disc.sigma - branch.sigma[seed])
+        par, par_end, par_disc = direction * branch.sigma, direction * lim.sigma, direction * disc.sigma
+        ev_par = lambda e: direction * e.sigma
+    else:
+        par, par_end, par_disc = np.abs(branch.eta), lim.eta, abs(disc.eta)
+        ev_par = lambda e: abs(e.eta)
+    if par_disc < par_end:
         # the N-mode problem stops before the continuum does: its branch is incomplete
         why = (f"{label} loses strong ellipticity at eta = {disc.eta:.8f}, before the continuum "
                f"limit eta = {eta_e:.8f} +- {lim.eta_error:.1e}: the basis is too small to "
@@ -414,9 +432,10 @@ def end_at_continuum(d, branch):
                      False, lim.eta_error, lim.sigma_error)
         return Branch(branch.sigma, branch.eta, branch.solutions, branch.n_negative, branch.stable,
                       branch.event_values, events + [cont, stop], meta, "unresolved", why)
-    below = eta < lim.eta
-    k = int(np.argmin(below)) if not below.all() else len(branch)   # first point at or past the limit
-    events = [e for e in events if e is relabelled or (abs(e.eta) < lim.eta and e.index < k)]
+    past = np.zeros(len(branch), bool)
+    past[seed:] = par[seed:] >= par_end
+    k = int(np.argmax(past)) if past.any() else len(branch)   # first point at or past the limit
+    events = [e for e in events if e is relabelled or (e.index < k and (e.index < seed or ev_par(e) < par_end))]
     events.insert(events.index(relabelled), cont)
     why = (f"reached the continuum end of the branch: {lim.reason}; eta = {eta_e:.9f} +- "
            f"{lim.eta_error:.1e}, sigma = {lim.sigma:.9f} +- {lim.sigma_error:.1e}")

@@ -143,11 +143,44 @@ class FirstIntegralRod:
             keep = (E[:, 1] == 0) & (E[:, 2] == 0)
             self._turning_powers = E[keep, 0].astype(float)
             self._turning_coeffs = np.ascontiguousarray(ps.C[:, keep])
+            # the level C itself in extended precision (rows w0, w_q, w_qq of w0 and w_sigma)
+            n = len(_TURNING_Q0)
+            rows = [0, 1, 2, n, n + 1, n + 2]
+            self._level_powers = E[keep, 0].astype(np.longdouble)
+            self._level_coeffs = self._turning_coeffs[rows].astype(np.longdouble)
+            # and on the orbit, from the q-free monomials of _ORBIT_Q0 (rows w0, w_q, w_qq, w_p,
+            # w_pq, w_pqq): see _level_gap_on_orbit
+            po = self.w.affine_polyset(_ORBIT_Q0)
+            Eo = np.array(po.exps, dtype=np.int64).reshape(-1, 3)
+            ko = Eo[:, 2] == 0
+            n = len(_ORBIT_Q0)
+            rows = [0, 1, 2, 3, 4, 5]
+            self._orbit_exps = Eo[ko, :2]
+            self._orbit_coeffs = po.C[rows + [n + r for r in rows]][:, ko].astype(np.longdouble)
         self._v_last = None
         self._delta_last = None
         self._partner_last = None
         self._v_good = None
         self._jacobian_last = None
+        self._jacobian_chart = "turning"
+        #: evaluate eq. (C) on the orbit in extended precision (set for solves in the saddle
+        #: chart, where the p-dependent part of H is 1e-13 of H near the turning point)
+        self.extended = False
+        self._saddle_last = None
+
+    def adopt(self, orb, other=None):
+        """Start the next solve from ``orb`` (an orbit of this or another quadrature): its v
+        by trigonometric interpolation onto this rod's nodes, its partner and uniform state,
+        and ``other``'s kept Jacobian (the same equations, another quadrature).  Near a
+        uniform state the pointwise Newton of :meth:`orbit` must start on the right branch of
+        the level set; a constant start may not."""
+        phi = _TWO_PI * (np.arange(self.n_nodes) + 0.5) / self.n_nodes
+        v = _trig_interp(orb.extra["v"], phi)
+        saddle = other._saddle_last if other is not None else self._saddle_last
+        self._v_good = (v, 0.5 * (orb.mu_max - orb.mu_min), orb.mu_max, saddle)
+        if other is not None:
+            self._jacobian_last, self._jacobian_chart = other._jacobian_last, other._jacobian_chart
+        return self
 
     # -- pointwise pieces ------------------------------------------------------
     def _q_of(self, mu, p, M, sigma, q=None):
@@ -191,8 +224,34 @@ class FirstIntegralRod:
         return w(mu, p, q, sigma) - p * w.partial(mu, p, q, sigma, (1,)) - M * q
 
     def turning_value(self, mu, M, sigma):
-        """``C`` at a turning point ``(mu, p = 0)``."""
+        """``C`` at a turning point ``(mu, p = 0)`` (for the truncated surface in extended
+        precision, ``np.longdouble``: differences of levels near a uniform state are 1e-11 of
+        the level, and they decide which orbit a level is)."""
+        if self._quadratic_q:
+            V = self._level_coeffs @ (np.longdouble(mu) ** self._level_powers)
+            w0, wq, wqq = V[:3] + np.longdouble(sigma) * V[3:]
+            q = (np.longdouble(M) - wq) / wqq
+            return w0 + q * (wq + 0.5 * q * wqq) - np.longdouble(M) * q
         return self._turning_q_and_partials(mu, M, sigma)[1]
+
+    @property
+    def _level_eps(self):
+        """Rounding unit of the level evaluations (extended precision in the saddle chart)."""
+        return float(np.finfo(np.longdouble if self.extended and self._quadratic_q else float).eps)
+
+    def _level_gap_on_orbit(self, mu, p, M, sigma, C):
+        """``H(mu, p) - C`` of eq. (C) on the orbit nodes in extended precision (``C`` from
+        :meth:`turning_value`), for a density quadratic in q."""
+        mu, p = mu.astype(np.longdouble), p.astype(np.longdouble)
+        k, i = self._orbit_exps[:, 0], self._orbit_exps[:, 1]
+        table = mu[None, :] ** k[:, None].astype(np.longdouble) * p[None, :] ** i[:, None]
+        V = self._orbit_coeffs @ table
+        w0, wq, wqq, wp, wpq, wpqq = V[:6] + np.longdouble(sigma) * V[6:]
+        M = np.longdouble(M)
+        q = (M - wq) / wqq
+        h = 0.5 * q
+        H = w0 + q * (wq + h * wqq) - p * (wp + q * (wpq + h * wpqq)) - M * q
+        return (H - C).astype(float)
 
     # -- the orbit ---------------------------------------------------------------
     def orbit(self, mu_min, mu_max, M, sigma, v_guess=None, margins=True):
@@ -223,7 +282,10 @@ class FirstIntegralRod:
         for it in range(60):
             p = v * s
             q, w0, wp, pp, pq, qq = self._orbit_partials(mu, p, M, sigma, q)
-            F = (w0 - p * wp - M * q - C) / (s * s)              # eq. (C): H - C
+            if self.extended and self._quadratic_q:
+                F = self._level_gap_on_orbit(mu, p, M, sigma, C) / (s * s)
+            else:
+                F = (w0 - p * wp - M * q - float(C)) / (s * s)  # eq. (C): H - C
             dF = -v * (pp * qq - pq * pq) / qq                   # dC/dp = -p det L / w_qq
             if np.any(~np.isfinite(dF)) or np.any(dF == 0):
                 break
@@ -234,7 +296,7 @@ class FirstIntegralRod:
             v = v - dv
             step = float(np.max(np.abs(dv) / np.abs(v)))
             # converged, or stagnating at the rounding level of C - H
-            at_rounding = np.all(np.abs(F) * s * s <= 64 * np.finfo(float).eps * (1.0 + abs(C)))
+            at_rounding = np.all(np.abs(F) * s * s <= 64 * self._level_eps * (1.0 + abs(float(C))))
             # (quadratic convergence: the next step would be ~ step^3 / prev^2, below rounding)
             if (step <= 1e-14 or (it > 3 and at_rounding and step > 0.3 * prev)
                     or (step < 1e-6 and step ** 3 < 1e-16 * prev * prev)):
@@ -348,8 +410,8 @@ class FirstIntegralRod:
             f, df = f_df(x)
             if not (df != 0 and math.isfinite(f) and math.isfinite(df)):
                 return None
-            dx = f / df
-            x = x - dx
+            dx = float(f / df)
+            x = float(x - dx)
             if not lo < x < hi:
                 return None
             # converged, or at the rounding floor of f (steps that stop shrinking)
@@ -386,12 +448,13 @@ class FirstIntegralRod:
         FirstIntegralError
             If there is no centre above ``mu_min`` or the level does not close.
         """
-        _, C0, s0, _ = self._turning_q_and_partials(mu_min, M, sigma)
+        s0 = self._turning_q_and_partials(mu_min, M, sigma)[2]
+        C0 = self.turning_value(mu_min, M, sigma)
         if s0 == 0.0 or not math.isfinite(s0):
             raise FirstIntegralError(f"mu_min = {mu_min!r} is a stationary point of (C), not a turning point")
         s = math.copysign(1.0, s0)
         slope = lambda m: self._turning_q_and_partials(m, M, sigma)[2]
-        gap = lambda m: self._turning_q_and_partials(m, M, sigma)[1] - C0
+        gap = lambda m: float(self.turning_value(m, M, sigma) - C0)
         h0 = max(abs(self.mu0 - mu_min), 1e-9 * abs(self.mu0)) / 8.0
         hmin = 1e-13 * max(abs(mu_min), 1.0)
         # phase 1: the centre (first sign change of the slope)
@@ -416,11 +479,11 @@ class FirstIntegralRod:
         for _ in range(400):
             m_try = m + h
             try:
-                g, sl = self._turning_q_and_partials(m_try, M, sigma)[1:3]
+                sl = self._turning_q_and_partials(m_try, M, sigma)[2]
+                g = gap(m_try)
             except (ValueError, FloatingPointError):
                 h *= 0.25
                 continue
-            g -= C0
             if g * s <= 0.0:
                 if sl * s < 0:
                     x = _root(gap, m, m_try)
@@ -448,11 +511,11 @@ class FirstIntegralRod:
         :meth:`_first_return`, which finds the *first* return of the level and
         refuses a level that passes a saddle before it returns.
         """
-        _, C, slope_min, _ = self._turning_q_and_partials(mu_min, M, sigma)
+        slope_min = self._turning_q_and_partials(mu_min, M, sigma)[2]
+        C = self.turning_value(mu_min, M, sigma)
 
         def f_df(m):
-            _, c, d1, _ = self._turning_q_and_partials(m, M, sigma)
-            return c - C, d1
+            return float(self.turning_value(m, M, sigma) - C), self._turning_q_and_partials(m, M, sigma)[2]
 
         last = self._partner_last
         if last is not None and last > mu_min:
@@ -505,30 +568,52 @@ class FirstIntegralRod:
             When Newton does not converge, or reaches an orbit on which strong
             ellipticity fails; no unconverged orbit is returned.
         """
-        if sigma is None:
-            eta = float(_check_positive_etas([eta])[0])
-            where = f"eta = {eta!r}"
-            z = np.array(guess, dtype=float)
-
-            def residual(y):
-                return self._residual(y, eta)
-        else:
+        guess = tuple(float(g) for g in guess)
+        if len(guess) not in (3, 4):
+            raise ValueError(f"guess = {guess!r}: expected (mu_min, M, sigma[, log_gap])")
+        if sigma is not None:
             if eta is not None:
                 raise ValueError(f"eta = {eta!r} and sigma = {sigma!r}: prescribe one of them")
             sigma = check_scalar("sigma", sigma)
-            where = f"sigma = {sigma!r}"
-            z = np.array(guess, dtype=float)[:2]
-
-            def residual(y):
-                r, orb = self._residual(np.append(y, sigma), 0.0)
-                return r[:2], orb
-        k = z.size
-        dz = np.full(k, np.inf)
+            guess = (guess[0], guess[1], sigma) + guess[3:]
+        # the unknowns: the turning point mu_min, or near a uniform state the log of the level
+        # gap (see _SaddleChart), then M and sigma
         # the pointwise Newton of orbit() follows the branch of the level set nearest to its
         # start, v of the last evaluated orbit: start every solve from the last *accepted* one,
-        # never from an iterate of a failed solve (which may lie on a spurious branch)
+        # never from an iterate of a failed solve (which may lie on a spurious branch);
+        # the same for the partner and the uniform state the searches start from
         if self._v_good is not None:
-            self._v_last, self._delta_last = self._v_good
+            self._v_last, self._delta_last, self._partner_last, self._saddle_last = self._v_good
+        chart = self._saddle_chart(guess)
+        z3 = np.array(guess[:3]) if chart is None else np.array([chart.log_gap, *guess[1:3]])
+        to_turning = (lambda y: y) if chart is None else chart.turning
+        scales3 = self._unknown_scales if chart is None else chart.scales
+        if sigma is None:
+            eta = float(_check_positive_etas([eta])[0])
+            where = f"eta = {eta!r}"
+            z = z3
+
+            def residual(y):
+                return self._residual(to_turning(y), eta)
+
+            scales = scales3
+        else:
+            where = f"sigma = {sigma!r}"
+            z = z3[:2]
+
+            def residual(y):
+                r, orb = self._residual(to_turning(np.append(y, sigma)), 0.0)
+                return r[:2], orb
+
+            def scales(y):
+                return scales3(np.append(y, sigma))[:2]
+        k = z.size
+        if chart is not None and self._jacobian_chart != "saddle" or (
+                chart is None and self._jacobian_chart != "turning"):
+            self._jacobian_last = None
+        self._jacobian_chart = "turning" if chart is None else "saddle"
+        self.extended = chart is not None
+        dz = np.full(k, np.inf)
         r, orb = residual(z)
         # Newton with a finite-difference Jacobian, kept between iterations (and between
         # solves) by Broyden's update while it keeps the residual shrinking; a fresh
@@ -537,27 +622,34 @@ class FirstIntegralRod:
         J = self._jacobian_last
         fresh = J is None or J.shape != (k, k)
         if fresh:
-            J = self._fd_jacobian(residual, z, r)
+            J = self._fd_jacobian(residual, z, r, scales)
         prev = np.inf
         for it in range(max_iter):
-            dz = np.linalg.solve(J, -r)
+            try:
+                dz = np.linalg.solve(J, -r)
+            except np.linalg.LinAlgError:
+                raise FirstIntegralError(f"singular Jacobian of the first-integral equations at "
+                                         f"{where} after {it} iterations") from None
             try:
                 dz, r_new, orb_new = self._halved(residual, z, dz, fresh)
             except FirstIntegralError:
                 if fresh:
                     raise
-                J, fresh = self._fd_jacobian(residual, z, r), True
+                J, fresh = self._fd_jacobian(residual, z, r, scales), True
                 continue
             z_new = z + dz
-            step = float(np.max(np.abs(dz) / self._unknown_scales(z_new)))
+            step = float(np.max(np.abs(dz) / scales(z_new)))
             if not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol:
-                J, fresh = self._fd_jacobian(residual, z, r), True      # stale: retry from z
+                J, fresh = self._fd_jacobian(residual, z, r, scales), True      # stale: retry from z
                 continue
             J = J + np.outer((r_new - r) - J @ dz, dz) / float(dz @ dz)
             z, r, orb = z_new, r_new, orb_new
             stagnating = step < 1e-8 and step > 0.3 * prev
-            small_residual = np.max(np.abs(r)) < 1e-9
-            if (step < tol or (fresh and stagnating)) and small_residual:
+            small_residual = np.max(np.abs(r)) < (1e-9 if chart is None else self.SADDLE_RESIDUAL)
+            # in the saddle chart the residual's noise floor (SADDLE_RESIDUAL) sets the steps'
+            # floor too: a step below SADDLE_STEP with the residual under its floor is converged
+            settled = chart is not None and step < self.SADDLE_STEP
+            if (step < tol or (fresh and stagnating) or settled) and small_residual:
                 self.add_margins(orb)
                 if not orb.legendre_margin > 0:
                     # the level set was followed across det L = 0 between nodes: not a smooth
@@ -568,14 +660,17 @@ class FirstIntegralRod:
                         f"strong ellipticity fails (Legendre margin {orb.legendre_margin:.3g}): "
                         "not a smooth equilibrium")
                 self._jacobian_last = J
-                self._v_good = (orb.extra["v"].copy(), 0.5 * (orb.mu_max - orb.mu_min))
+                self._v_good = (orb.extra["v"].copy(), 0.5 * (orb.mu_max - orb.mu_min),
+                                orb.mu_max, self._saddle_last)
+                if chart is not None:
+                    orb.extra["log_gap"] = float(z[0])
                 orb.extra["iterations"] = it + 1
                 orb.extra["residual"] = r
                 orb.extra["last_step"] = step
                 return orb
             if (stagnating or step < tol) and not fresh:
                 # slow Broyden steps near the solution: a fresh Jacobian decides
-                J, fresh, prev = self._fd_jacobian(residual, z, r), True, np.inf
+                J, fresh, prev = self._fd_jacobian(residual, z, r, scales), True, np.inf
                 continue
             fresh = False
             prev = step
@@ -597,6 +692,78 @@ class FirstIntegralRod:
                 dz = 0.5 * dz
         raise AssertionError("unreachable")
 
+    #: A level within this fraction of the orbit's depth from a uniform state's level is
+    #: solved for in the saddle chart (:meth:`_saddle_chart`).
+    SADDLE_CHART_GAP = 1e-4
+    #: Residual (period, rotation, amplitude) accepted in the saddle chart: there the orbit
+    #: dwells at the uniform state and its quadratures carry the rounding of the level
+    #: differences (extended precision, ~1e-19 of the level) amplified by the dwell time.
+    SADDLE_RESIDUAL = 1e-6
+    SADDLE_STEP = 1e-5
+
+    def _saddle_chart(self, guess):
+        """The saddle chart for ``guess = (mu_min, M, sigma[, log_gap])``, or None.
+
+        Beyond the partner of ``mu_min`` the level function ``C(m)`` along
+        ``p = 0`` may have a second stationary point ``m_s`` (a uniform state,
+        a saddle of the level function; the orbits of the small-gamma case of
+        issue 10 pass it at gaps of 1e-11..1e-8).  The period then depends on
+        the level gap ``g = s (C(mu_min) - C(m_s))`` like ``-log g``
+        (``s`` the sign of ``dC/dm`` at ``mu_min``), and ``mu_min`` is a bad
+        unknown: a difference step moves the level past the saddle.  The chart
+        uses ``log g`` instead (the period is nearly linear in it), with ``M``
+        and ``sigma``; it is used when ``g`` is below :attr:`SADDLE_CHART_GAP`
+        times the orbit's depth ``|C(centre) - C(mu_min)|``, or when the guess
+        carries ``log_gap`` (from earlier orbits in this chart).
+        """
+        mu_min, M, sigma = guess[:3]
+        log_gap = guess[3] if len(guess) > 3 else None
+        try:
+            centre, partner = self._first_return(mu_min, M, sigma)
+        except FirstIntegralError:
+            if log_gap is None:
+                return None
+            centre = partner = None
+        tq = self._turning_q_and_partials
+        s0 = tq(mu_min, M, sigma)[2]
+        s = math.copysign(1.0, s0)
+        if partner is not None:
+            ms = self._uniform_state_beyond(centre, partner, M, sigma, s)
+            if ms is None:
+                return None
+            tv = self.turning_value
+            C0, Cc, Cs = tv(mu_min, M, sigma), tv(centre, M, sigma), tv(ms, M, sigma)
+            gap = float(s * (C0 - Cs))
+            if log_gap is None:
+                if not (0 < gap < self.SADDLE_CHART_GAP * abs(float(Cc - C0))):
+                    return None
+                log_gap = math.log(gap)
+            self._saddle_last = ms
+        elif self._saddle_last is None:
+            return None
+        return _SaddleChart(self, s, log_gap, mu_min)
+
+    def _uniform_state_beyond(self, centre, partner, M, sigma, s):
+        """The first stationary point of ``C(m)`` above ``partner`` within the orbit's size
+        (where ``dC/dm`` turns back to the sign ``s`` it has at ``mu_min``), or None."""
+        slope = lambda m: self._turning_q_and_partials(m, M, sigma)[2]
+        reach = partner + (partner - centre)
+        m, h = partner, (partner - centre) / 256.0
+        while m < reach:
+            if slope(m + h) * s > 0:
+                return _root(slope, m, m + h)
+            m, h = m + h, 1.5 * h
+        return None
+
+    def _uniform_state(self, M, sigma, start):
+        """Stationary point of ``C(m)`` (``w_mu = 0`` at ``p = 0``) near ``start`` by Newton."""
+        f_df = lambda m: self._turning_q_and_partials(m, M, sigma)[2:]
+        x = self._newton_1d(f_df, start, 0.5 * start, 2.0 * start)
+        if x is None:
+            raise FirstIntegralError(f"no uniform state near mu = {start!r} for M = {M!r}, "
+                                     f"sigma = {sigma!r}")
+        return x
+
     def _unknown_scales(self, z):
         """Scales of ``(mu_min, M[, sigma])`` for steps and difference quotients.
 
@@ -607,11 +774,12 @@ class FirstIntegralRod:
         out = [max(abs(self.mu0 - z[0]), 1e-6 * self.mu0)] + [max(abs(v), 1e-3) for v in z[1:]]
         return np.array(out)
 
-    def _fd_jacobian(self, residual, z, r):
-        """Forward-difference Jacobian of ``residual`` at ``z`` (residual ``r`` there)."""
+    def _fd_jacobian(self, residual, z, r, scales_of):
+        """Forward-difference Jacobian of ``residual`` at ``z`` (residual ``r`` there; the
+        steps are relative to ``scales_of(z)``)."""
         k = z.size
         J = np.empty((k, k))
-        scales = self._unknown_scales(z)
+        scales = scales_of(z)
         for j in range(k):
             # near the ellipticity limit a forward step can leave the set of smooth orbits:
             # then step backwards, then shorter
@@ -769,6 +937,36 @@ class FirstIntegralRod:
         span = max(float(np.max(mu)) - m, 1e-12 * abs(m))
         x = self._newton_1d(f_df, m, m - 0.25 * span, m + 0.25 * span)
         return (m if x is None else x, M, float(sigma))
+
+
+class _SaddleChart:
+    """Unknowns ``(log g, M, sigma)`` of an orbit that passes a uniform state at level gap
+    ``g`` (see :meth:`FirstIntegralRod._saddle_chart`); ``turning`` maps them back to
+    ``(mu_min, M, sigma)``."""
+
+    def __init__(self, rod, sign, log_gap, mu_min):
+        self.rod, self.sign, self.log_gap, self._mu_min = rod, sign, float(log_gap), float(mu_min)
+
+    def turning(self, y):
+        """``(mu_min, M, sigma)``: the uniform state ``m_s`` by Newton from the last one, the
+        level ``C(m_s) + s g``, its turning point below the centre by Newton from the last."""
+        rod, (ell, M, sigma) = self.rod, y
+        tq, tv = rod._turning_q_and_partials, rod.turning_value
+        ms = rod._uniform_state(M, sigma, rod._saddle_last)
+        if not ell < 0.0:               # a gap above 1 is no small gap (and exp would overflow)
+            raise FirstIntegralError(f"log gap {ell!r}: the level is far from the uniform state")
+        C0 = tv(ms, M, sigma) + self.sign * np.exp(np.longdouble(ell))
+        f_df = lambda m: (float(tv(m, M, sigma) - C0), tq(m, M, sigma)[2])
+        x = rod._newton_1d(f_df, self._mu_min, 0.0, ms)
+        if x is None or not f_df(x)[1] * self.sign > 0:
+            raise FirstIntegralError(f"no turning point on the level at log gap {ell!r} below the "
+                                     f"uniform state {ms!r} (M = {M!r}, sigma = {sigma!r})")
+        rod._saddle_last, self._mu_min = ms, x
+        return np.array([x, M, sigma])
+
+    def scales(self, y):
+        """Step scales: 1 for ``log g``, the magnitudes (at least 1e-3) of M and sigma."""
+        return np.array([1.0] + [max(abs(v), 1e-3) for v in y[1:]])
 
 
 def _local_minimum(f, x0, h, f0, passes=3, points=17):

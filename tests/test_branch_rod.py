@@ -190,3 +190,27 @@ def test_equilibrium_shape(rod):
     end = np.trapezoid(np.array([np.cos(f.theta), np.sin(f.theta)]) / f.mu, x, axis=1)
     assert np.allclose(sh.midline[:, -1], end, atol=1e-8)
     assert sh.apical.shape == sh.basal.shape == (2, 401)
+
+
+def test_small_gamma_branch_ends_at_the_same_continuum_limit_from_any_basis():
+    """Issue 10: the small-gamma branch (orbits near a uniform state, a fold in eta before the
+    end) ends at the continuum loss of ellipticity, the same within the bars from 48 and 64
+    modes, and before each N-mode event along the branch (sigma decreases there, so the
+    discrete events, which lie beyond the limit, bound sigma_e from below)."""
+    from galerkin_rod import GalerkinRod, Params
+    p = Params(0.02569733323132517, 0.05425634350052422, 0.10605214782806086)
+    ends = []
+    for n in (48, 64):
+        b = GalerkinRod(p, n).branch()
+        assert b.status == "completed", b.stop_reason
+        cont = [e for e in b.events_of("ellipticity") if not e.discrete]
+        disc = [e for e in b.events_of("ellipticity") if e.discrete]
+        assert cont and disc
+        c = cont[0]
+        assert c.eta_error < 3e-6 and c.sigma_error < 3e-6
+        assert disc[0].sigma < c.sigma - c.sigma_error
+        assert b.stop_reason.startswith("reached the continuum end")
+        ends.append(c)
+    a, b_ = ends
+    assert abs(a.eta - b_.eta) <= a.eta_error + b_.eta_error
+    assert abs(a.sigma - b_.sigma) <= a.sigma_error + b_.sigma_error

@@ -188,3 +188,21 @@ def test_local_minimum_against_a_closed_form():
         f = lambda x, c=c: np.cosh(x - c) + 0.5 * (x - c) ** 3
         got = _local_minimum(f, 0.0, 0.0123, float(f(0.0)))
         assert abs(got - 1.0) < 1e-14
+
+
+def test_saddle_chart_orbit_is_the_resolved_galerkin_state():
+    """Independent route: a resolved Galerkin equilibrium (gr.equilibria, tol 1e-9) before the
+    fold of the small-gamma branch and the first-integral orbit at the same amplitude, which
+    passes the uniform state at a level gap ~1e-11 and is solved in the saddle chart."""
+    import galerkin_rod as gr
+    eta = 0.0845
+    q = gr.equilibria(SMALL_GAMMA, [eta], tol=1e-9)[0]
+    f = gr.GalerkinRod(SMALL_GAMMA, q.n_modes).fields(q.a)
+    rod = FirstIntegralRod(SMALL_GAMMA, n_nodes=1024)
+    guess = rod.guess_from_fields(f.mu, f.mu_x, f.theta_x, q.sigma)
+    assert rod._saddle_chart(guess) is not None            # the case the chart exists for
+    o = rod.solve(eta, guess)
+    assert "log_gap" in o.extra and o.extra["log_gap"] < -20      # level gap below 2e-9
+    res = float(np.max(np.abs(o.extra["residual"])))
+    assert abs(o.sigma - q.sigma) <= q.sigma_error + 10 * res + 1e-9
+    assert o.legendre_margin > 0.5
