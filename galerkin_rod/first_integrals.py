@@ -58,6 +58,10 @@ _TURNING_Q0 = ((), (2,), (2, 2), (0,), (0, 2), (0, 2, 2), (0, 0), (0, 0, 2), (0,
 _SADDLE_PARTIALS = ((0,), (0, 1), (1, 2), (0, 2), (2, 2), (1, 1))
 
 
+#: An orbit narrower than this fraction of mu0 is evaluated with levels in extended precision.
+THIN_ORBIT = 1e-3
+
+
 class FirstIntegralError(RuntimeError):
     """The first-integral solver could not produce a converged orbit."""
 
@@ -163,6 +167,7 @@ class FirstIntegralRod:
         self._v_good = None
         self._jacobian_last = None
         self._jacobian_chart = "turning"
+        self._M0_affine = None
         #: evaluate eq. (C) on the orbit in extended precision (set for solves in the saddle
         #: chart, where the p-dependent part of H is 1e-13 of H near the turning point)
         self.extended = False
@@ -239,9 +244,10 @@ class FirstIntegralRod:
         """Rounding unit of the level evaluations (extended precision in the saddle chart)."""
         return float(np.finfo(np.longdouble if self.extended and self._quadratic_q else float).eps)
 
-    def _level_gap_on_orbit(self, mu, p, M, sigma, C):
+    def _level_gap_on_orbit(self, mu, p, M, sigma, C, with_q=False):
         """``H(mu, p) - C`` of eq. (C) on the orbit nodes in extended precision (``C`` from
-        :meth:`turning_value`), for a density quadratic in q."""
+        :meth:`turning_value`), for a density quadratic in q; with ``with_q`` also q of
+        eq. (M), whose ``M - w_q`` cancels to 1e-6 of M at gamma = 1e4."""
         mu, p = mu.astype(np.longdouble), p.astype(np.longdouble)
         k, i = self._orbit_exps[:, 0], self._orbit_exps[:, 1]
         table = mu[None, :] ** k[:, None].astype(np.longdouble) * p[None, :] ** i[:, None]
@@ -251,7 +257,7 @@ class FirstIntegralRod:
         q = (M - wq) / wqq
         h = 0.5 * q
         H = w0 + q * (wq + h * wqq) - p * (wp + q * (wpq + h * wpqq)) - M * q
-        return (H - C).astype(float)
+        return ((H - C).astype(float), q.astype(float)) if with_q else (H - C).astype(float)
 
     # -- the orbit ---------------------------------------------------------------
     def orbit(self, mu_min, mu_max, M, sigma, v_guess=None, margins=True):
@@ -309,7 +315,10 @@ class FirstIntegralRod:
                 f"(mu_min={mu_min:.12g}, mu_max={mu_max:.12g}, M={M:.12g}, sigma={sigma:.12g})")
         self._v_last, self._delta_last = v, delta
         p = v * s
-        q = self._q_of(mu, p, M, sigma, q)
+        if self.extended and self._quadratic_q:
+            q = self._level_gap_on_orbit(mu, p, M, sigma, C, with_q=True)[1]
+        else:
+            q = self._q_of(mu, p, M, sigma, q)
         dxdphi = delta / v
         dphi = _TWO_PI / n
         period = float(np.sum(dxdphi) * dphi)
@@ -403,9 +412,15 @@ class FirstIntegralRod:
         w0, d1, d11, d13, d33 = w.partials(m, 0.0, q, sigma, _TURNING_PARTIALS)
         return q, float(w0 - M * q), float(d1), float(d11 - d13 * d13 / d33)
 
-    def _newton_1d(self, f_df, x0, lo, hi):
-        """Safeguarded Newton for a root in the bracket ``[lo, hi]`` (None if it leaves it)."""
+    def _newton_1d(self, f_df, x0, lo, hi, scale=None):
+        """Safeguarded Newton for a root in the bracket ``[lo, hi]`` (None if it leaves it).
+
+        Converged at a step of 4e-16 |x|, or at the rounding floor of ``f``: steps
+        below ``1e-12 scale`` that stop shrinking (``scale`` defaults to ``|x|``; the
+        turning points pass the orbit's size, which at gamma = 1e4 is 1e-5 of ``|x|``).
+        """
         x, prev = x0, math.inf
+        scale = abs(x0) if scale is None else scale
         for _ in range(30):
             f, df = f_df(x)
             if not (df != 0 and math.isfinite(f) and math.isfinite(df)):
@@ -415,7 +430,7 @@ class FirstIntegralRod:
             if not lo < x < hi:
                 return None
             # converged, or at the rounding floor of f (steps that stop shrinking)
-            if abs(dx) <= 4e-16 * abs(x) or (abs(dx) <= 1e-12 * abs(x) and abs(dx) > 0.5 * prev):
+            if abs(dx) <= 4e-16 * abs(x) or (abs(dx) <= 1e-12 * scale and abs(dx) > 0.5 * prev):
                 return x
             prev = abs(dx)
         return None
@@ -519,7 +534,7 @@ class FirstIntegralRod:
 
         last = self._partner_last
         if last is not None and last > mu_min:
-            x = self._newton_1d(f_df, last, mu_min, math.inf)
+            x = self._newton_1d(f_df, last, mu_min, math.inf, scale=last - mu_min)
             if (x is not None and x > mu_min and f_df(x)[1] * slope_min < 0
                     and abs(x - last) < 0.1 * (last - mu_min)):
                 self._partner_last = x
@@ -585,9 +600,12 @@ class FirstIntegralRod:
         if self._v_good is not None:
             self._v_last, self._delta_last, self._partner_last, self._saddle_last = self._v_good
         chart = self._saddle_chart(guess)
-        z3 = np.array(guess[:3]) if chart is None else np.array([chart.log_gap, *guess[1:3]])
-        to_turning = (lambda y: y) if chart is None else chart.turning
-        scales3 = self._unknown_scales if chart is None else chart.scales
+        if chart is None:              # (mu_min, M - M0(sigma), sigma): see _unknown_scales
+            z3 = np.array([guess[0], guess[1] - self._M0(guess[2]), guess[2]])
+            to_turning, scales3 = self._from_offset, self._unknown_scales
+        else:
+            z3 = np.array([chart.log_gap, *guess[1:3]])
+            to_turning, scales3 = chart.turning, chart.scales
         if sigma is None:
             eta = float(_check_positive_etas([eta])[0])
             where = f"eta = {eta!r}"
@@ -612,7 +630,9 @@ class FirstIntegralRod:
                 chart is None and self._jacobian_chart != "turning"):
             self._jacobian_last = None
         self._jacobian_chart = "turning" if chart is None else "saddle"
-        self.extended = chart is not None
+        # levels in extended precision near a uniform state, and for thin orbits (at gamma =
+        # 1e4 the orbit spans 1e-5 of mu0: H varies over it in its sixth digit)
+        self.extended = chart is not None or abs(self.mu0 - guess[0]) < THIN_ORBIT * self.mu0
         dz = np.full(k, np.inf)
         r, orb = residual(z)
         # Newton with a finite-difference Jacobian, kept between iterations (and between
@@ -623,7 +643,7 @@ class FirstIntegralRod:
         fresh = J is None or J.shape != (k, k)
         if fresh:
             J = self._fd_jacobian(residual, z, r, scales)
-        prev = np.inf
+        prev, floor_hits = np.inf, 0
         for it in range(max_iter):
             try:
                 dz = np.linalg.solve(J, -r)
@@ -649,7 +669,8 @@ class FirstIntegralRod:
             # in the saddle chart the residual's noise floor (SADDLE_RESIDUAL) sets the steps'
             # floor too: a step below SADDLE_STEP with the residual under its floor is converged
             settled = chart is not None and step < self.SADDLE_STEP
-            if (step < tol or (fresh and stagnating) or settled) and small_residual:
+            floor_hits += bool(fresh and step < 1e-8 and small_residual)
+            if (step < tol or (fresh and stagnating) or settled or floor_hits >= 2) and small_residual:
                 self.add_margins(orb)
                 if not orb.legendre_margin > 0:
                     # the level set was followed across det L = 0 between nodes: not a smooth
@@ -694,7 +715,7 @@ class FirstIntegralRod:
 
     #: A level within this fraction of the orbit's depth from a uniform state's level is
     #: solved for in the saddle chart (:meth:`_saddle_chart`).
-    SADDLE_CHART_GAP = 1e-4
+    SADDLE_CHART_GAP = 1e-2
     #: Residual (period, rotation, amplitude) accepted in the saddle chart: there the orbit
     #: dwells at the uniform state and its quadratures carry the rounding of the level
     #: differences (extended precision, ~1e-19 of the level) amplified by the dwell time.
@@ -764,14 +785,32 @@ class FirstIntegralRod:
                                      f"sigma = {sigma!r}")
         return x
 
-    def _unknown_scales(self, z):
-        """Scales of ``(mu_min, M[, sigma])`` for steps and difference quotients.
+    def _M0(self, sigma):
+        """``M0(sigma) = d_3 w(mu0, 0, 0; sigma)``: eq. (M) at the straight state (affine in sigma)."""
+        if self._M0_affine is None:
+            P0, P1 = self.w.partials_affine(self.mu0, 0.0, 0.0, ((2,),))
+            self._M0_affine = (float(P0[0]), float(P1[0]))
+        a, b = self._M0_affine
+        return a + sigma * b
+
+    def _from_offset(self, y):
+        """``(mu_min, M, sigma)`` from the unknowns ``(mu_min, M - M0(sigma), sigma)``."""
+        return np.array([y[0], y[1] + self._M0(y[2]), y[2]])
+
+    def _unknown_scales(self, y):
+        """Scales of the unknowns ``(mu_min, m = M - M0(sigma)[, sigma])`` for steps and
+        difference quotients.
 
         ``mu_min`` is measured against the size of the orbit, ``mu0 - mu_min``
-        (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``M`` and
-        ``sigma`` against their magnitude (at least 1e-3).
+        (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``m`` against
+        its magnitude (at least 1e-12), ``sigma`` against its magnitude (at
+        least 1e-3).  Measuring M from the straight state's value is what makes
+        large gamma solvable: at gamma = 1e4, M = 1019 and M0 differ in the
+        fifth digit, and at fixed M a relative step of 1e-6 in M or in sigma
+        moves the period by 3 %.
         """
-        out = [max(abs(self.mu0 - z[0]), 1e-6 * self.mu0)] + [max(abs(v), 1e-3) for v in z[1:]]
+        out = [max(abs(self.mu0 - y[0]), 1e-6 * self.mu0), max(abs(y[1]), 1e-12)]
+        out += [max(abs(v), 1e-3) for v in y[2:]]
         return np.array(out)
 
     def _fd_jacobian(self, residual, z, r, scales_of):
@@ -935,7 +974,7 @@ class FirstIntegralRod:
         m = float(np.min(mu))
         f_df = lambda x: (lambda t: (t[1] - C, t[2]))(self._turning_q_and_partials(x, M, sigma))
         span = max(float(np.max(mu)) - m, 1e-12 * abs(m))
-        x = self._newton_1d(f_df, m, m - 0.25 * span, m + 0.25 * span)
+        x = self._newton_1d(f_df, m, m - 0.25 * span, m + 0.25 * span, scale=span)
         return (m if x is None else x, M, float(sigma))
 
 
@@ -957,7 +996,7 @@ class _SaddleChart:
             raise FirstIntegralError(f"log gap {ell!r}: the level is far from the uniform state")
         C0 = tv(ms, M, sigma) + self.sign * np.exp(np.longdouble(ell))
         f_df = lambda m: (float(tv(m, M, sigma) - C0), tq(m, M, sigma)[2])
-        x = rod._newton_1d(f_df, self._mu_min, 0.0, ms)
+        x = rod._newton_1d(f_df, self._mu_min, 0.0, ms, scale=ms - self._mu_min)
         if x is None or not f_df(x)[1] * self.sign > 0:
             raise FirstIntegralError(f"no turning point on the level at log gap {ell!r} below the "
                                      f"uniform state {ms!r} (M = {M!r}, sigma = {sigma!r})")
