@@ -21,9 +21,12 @@ truncated surface:
   ``gr.branch(p, tol=tol)``; recorded: the chosen ``n_modes``, the reported
   bounds (``sigma_error``), the achieved error against an independent route
   (:func:`galerkin_rod.study.continuum_sigma`: the first-integral route at
-  1024 nodes, its bar from 512 nodes, or where it fails
-  ``resolved_equilibria`` at tol 2e-12 on up to 256 modes: each JSON row says
-  which), whether the bounds cover the achieved error (``error <= bound +
+  1024 nodes, its bar the difference from 512 nodes plus the Newton floor of
+  the 1024-node solve, or where it fails ``resolved_equilibria`` at tol 2e-12
+  on up to 256 modes, a Galerkin fallback that is not independent of the
+  library's basis and that itself refuses near the end of the branch, leaving
+  those amplitudes without a reference: each JSON row says which,
+  ``reference.kind`` and ``reference.method``), whether the bounds cover the achieved error (``error <= bound +
   reference bar``), whether they meet ``tol``, and the time: warm (best of
   3 in this process after a warm-up call) and fresh (one new Python process:
   interpreter start, ``import galerkin_rod`` and the call, once);
@@ -285,6 +288,28 @@ def reference(p, etas):
     return vals, bars, method
 
 
+REFERENCE_KINDS = {
+    "first-integral": "independent: the first-integral route (eqs. (M), (C))",
+    "galerkin-fallback": ("fallback: the first-integral route failed here (it does at gamma = "
+                          "1000 and at eps = 0.005, small gamma), so the reference is "
+                          f"resolved_equilibria at tol {REFERENCE_TOL:g} on up to "
+                          f"{REFERENCE_MAX_N} modes: the library's own Galerkin route at a much "
+                          "finer tolerance, not an independent one"),
+    "none": ("none: the first-integral route failed and the Galerkin fallback refused "
+             "(unresolved near the end of the branch), so these amplitudes have no reference "
+             "and their coverage is n/a"),
+}
+
+
+def reference_kind(method):
+    """Which route a reference ``method`` string names: a key of :data:`REFERENCE_KINDS`."""
+    if method.startswith("first-integral route at"):
+        return "first-integral"
+    if "resolved_equilibria at tol" in method:
+        return "galerkin-fallback"
+    return "none"
+
+
 def primary_prefix(eta):
     """Number of leading branch points with |eta| strictly increasing (the reference is a
     function of eta: beyond the first turn in eta the branch is not the one it follows)."""
@@ -347,7 +372,8 @@ def measure(quick):
         row.update(eta_end=eta_end, eta_end_from=how, pilot_status=status, etas=etas)
         t = time.perf_counter()
         ref, bars, method = reference(p, etas)
-        row.update(reference=dict(sigma=ref, bar=bars, method=method,
+        row.update(reference=dict(sigma=ref, bar=bars, method=method, kind=reference_kind(method),
+                                  kind_text=REFERENCE_KINDS[reference_kind(method)],
                                   seconds=time.perf_counter() - t))
         print(f"  etas {etas}; reference: {method}", flush=True)
         timed_out = set()
@@ -371,7 +397,8 @@ def measure(quick):
                     pad = np.full(len(res["eta"]) - k, math.nan)
                     entry.update(accuracy(res, np.concatenate([bref, pad]),
                                           np.concatenate([bbars, pad]), tol),
-                                 reference_method=bmethod, points_compared=k)
+                                 reference_method=bmethod, reference_kind=reference_kind(bmethod),
+                                 points_compared=k)
                 if not quick and res.get("error") != "JobTimeout":
                     entry["fresh"] = _fresh(kind, p, tol, etas)
                 run[kind] = entry
@@ -461,7 +488,14 @@ def readme_section(res):
          "reports resolved to tol, b over all its points up to its first turn in eta (the last stretch before the singular "
          "end carries a larger bound, `metadata['unresolved_points']`); the continuum sigma "
          "from the route named per case (`galerkin_rod.study.continuum_sigma`: the first-integral "
-         "route at 1024 nodes, bar from 512). *Bound*: the largest reported `sigma_error`; "
+         "route at 1024 nodes; its bar: the difference from 512 nodes plus the Newton floor of "
+         "the 1024-node solve, `study.newton_floor`). Where the first-integral route fails (at "
+         "gamma = 1000 and at eps = 0.005 with small gamma; its large-gamma form is being "
+         "reworked), the reference is the Galerkin fallback `resolved_equilibria` at tol "
+         f"{res['reference_fallback']['tol']:g} on up to {res['reference_fallback']['max_n']} "
+         "modes: not independent of the library's basis, and it refuses near the end of the "
+         "branch, where the rows then have no reference (coverage *n/a*). Each case says which "
+         "(`reference.kind` in the JSON). *Bound*: the largest reported `sigma_error`; "
          "*covered*: every achieved error <= its bound + the reference's bar. *N*: the modes "
          "chosen (per amplitude). Times: warm = best of 3 in one process after a warm-up; "
          "fresh = one new process (interpreter, import, call). "
@@ -476,9 +510,15 @@ def readme_section(res):
             L += ["", f"No branch: {f['error']}: {f['message'][:300]}", ""]
             continue
         ref = case["reference"]
+        kind = ref.get("kind") or reference_kind(ref["method"])
         L.append(f"Amplitudes {case['etas']} (end of the branch {_fmt(case['eta_end'], '.6g')}, "
-                 f"{case['eta_end_from']}); reference: {ref['method'][:300]} "
-                 f"(bar <= {_fmt(_max(ref['bar']) if ref['bar'] else math.nan)}).")
+                 f"{case['eta_end_from']}); reference ({REFERENCE_KINDS[kind]}): "
+                 f"{ref['method'][:400]} (bar <= {_fmt(_max(ref['bar']) if ref['bar'] else math.nan)}).")
+        bkinds = sorted({r["branch"].get("reference_kind") for r in case["runs"]
+                         if r["branch"].get("reference_kind")} - {kind})
+        if bkinds:
+            L.append("Branch points: reference " + "; ".join(REFERENCE_KINDS[k] for k in bkinds)
+                     + " (at some tolerances).")
         L += ["", "| tol | equilibria: achieved | bound | covered | N | warm | fresh "
               "| branch: achieved a / b | bound a / b | covered | N | status, end eta +- err "
               "| warm | fresh |",

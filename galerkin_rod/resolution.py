@@ -20,11 +20,21 @@ functions (the tolerance is the question; ``docs/continuum.md``):
 * :func:`check_continuum` refuses a discrete state that has no continuum
   solution behind it: strong ellipticity must hold along the whole rod.
 
+Each basis after the first starts Newton from the previous basis's answer
+(embedded: the modes are nested), its own series-and-march route deciding only
+where that start fails.
+
 Where the estimate itself fails: where the convergence in N is not yet
 monotone (a basis too small to see the profile), the ratio of differences is
 not a rate; the estimate then waits for the next size, and a state that is not
 resolved by :data:`MAX_N` modes raises :class:`EquilibriumError` with status
-``"unresolved"``.
+``"unresolved"``.  The climb stops early, with the same status and the basis
+reached in the message, when it cannot succeed (:func:`_hopeless`): the
+differences between bases did not shrink at :data:`STALLED_LEVELS` levels in a
+row (e.g. eps = 0.005, gamma = 0.0133 at eta = 0.0174, where sigma moves by
+2e-2 per basis and the crease margin turns negative as N grows), or, at the
+exponential rate they do shrink at, ``tol`` would need more than ``max_n``
+modes; or a basis has no equilibrium where the smaller one had one.
 """
 from __future__ import annotations
 
@@ -36,7 +46,8 @@ from .equilibrium import Equilibrium, EquilibriumError, check_etas
 from .params import Params, check_scalar
 
 __all__ = ["DEFAULT_TOL", "LEVELS", "MAX_N", "resolved_equilibria", "estimate_error",
-           "fixed_n_error", "check_continuum", "sigma_floor", "FIXED_SAFETY", "RHO_MAX"]
+           "fixed_n_error", "check_continuum", "sigma_floor", "FIXED_SAFETY", "RHO_MAX",
+           "STALLED_LEVELS"]
 
 #: Default tolerance in sigma (absolute): quick at the default calls and 100 times above
 #: the rounding floor of sigma on the branch.
@@ -211,6 +222,103 @@ def _solve_level(rod, etas):
         return out
 
 
+#: Newton steps allowed from an answer of the previous basis (chord steps are cheap; a start
+#: that needs more goes to the basis's own route).
+REFINE_MAX_ITER = 40
+
+
+def _refine_level(rod, etas, starts, own_route=None):
+    """Equilibria of ``rod`` at ``etas`` from the answers ``starts`` of the previous basis.
+
+    One batched Newton solve (:func:`~galerkin_rod.continuation.newton_equilibria`,
+    targets independent of each other) from the previous answers embedded in
+    this basis (the modes are nested, :meth:`GalerkinRod.embed`): one Newton
+    solve per amplitude instead of a series and march per basis.  A strongly
+    elliptic converged state is kept; where the embedded start gives none,
+    :func:`_solve_level` (the basis's own route) decides, for the targets
+    with ``own_route`` true (default all; the others get the Newton failure).
+    Returns a list as :func:`_solve_level` does.
+    """
+    from .continuation import newton_equilibria
+    out = [None] * len(etas)
+    own_route = [True] * len(etas) if own_route is None else list(own_route)
+    A0 = np.array([q.model.embed(q.a, rod.n_modes) for q in starts])
+    res = newton_equilibria(rod, A0, [q.sigma for q in starts], etas, max_iter=REFINE_MAX_ITER)
+    ok = [t for t, r in enumerate(res) if r.converged]
+    margins = (rod.legendre_margins(np.array([res[t].a for t in ok]),
+                                    np.array([res[t].sigma for t in ok])) if ok else [])
+    for t, m in zip(ok, margins):
+        if m > 0.0:
+            r = res[t]
+            out[t] = Equilibrium(r.sigma, float(etas[t]), r.a, r.iterations, r.residual, rod)
+    for t, r in enumerate(res):
+        if out[t] is None and not own_route[t]:
+            why = (f"Newton {r.status} ({r.reason})" if not r.converged else
+                   "Newton reached a state that is not strongly elliptic")
+            out[t] = EquilibriumError(
+                f"no {rod.n_modes}-mode equilibrium found at eta = {etas[t]:.10g} from the "
+                f"{starts[t].model.n_modes}-mode one: {why}", r.status, why, float(etas[t]))
+    rest = [t for t, q in enumerate(out) if q is None]
+    if rest:
+        for t, q in zip(rest, _solve_level(rod, np.asarray(etas)[rest])):
+            out[t] = q
+    return out
+
+
+def _stalls(ns, sigmas):
+    """Number of last levels at which the difference of sigma per unit ``log N``,
+    ``delta_j = |s_j - s_{j-1}| / log(N_j / N_{j-1})``, did not shrink by :data:`RHO_MAX`
+    (differences at the rounding floor count as shrinking); with the differences."""
+    ns = [float(n) for n in ns]
+    s = [float(v) for v in sigmas]
+    delta = [abs(s[j] - s[j - 1]) / math.log(ns[j] / ns[j - 1]) for j in range(1, len(s))]
+    floor = sigma_floor(s[-1]) if s else 0.0
+    stalled = 0
+    for j in range(1, len(delta)):
+        stalled = stalled + 1 if (delta[j] > floor and not delta[j] < RHO_MAX * delta[j - 1]) else 0
+    return stalled, delta
+
+
+def _differences(ns, sigmas):
+    return ", ".join(f"{abs(sigmas[j] - sigmas[j - 1]):.2g} ({int(ns[j - 1])} -> {int(ns[j])})"
+                     for j in range(1, len(sigmas)))
+
+
+#: Successive bases whose differences of sigma (per unit ``log N``) did not shrink by
+#: :data:`RHO_MAX` at this many levels in a row: the climb stops (:func:`_hopeless`).
+STALLED_LEVELS = 2
+
+
+def _hopeless(ns, sigmas, err, tol, max_n):
+    """Why climbing further cannot resolve this amplitude to ``tol`` by ``max_n`` modes, or None.
+
+    ``ns``, ``sigmas``: the answers so far (at least three), ``err`` their
+    :func:`estimate_error`.  Two tests, both on the differences per unit
+    ``log N`` (:func:`_stalls`; the levels alternate ratios 4/3 and 3/2):
+
+    * stalled: the differences did not shrink by :data:`RHO_MAX` at the last
+      :data:`STALLED_LEVELS` levels (no convergence measured at all);
+    * out of reach: at the exponential rate measured by the last two
+      differences (the optimistic model: an algebraic tail needs more modes)
+      the bound falls below ``tol`` only beyond ``max_n`` modes.
+    """
+    stalled, delta = _stalls(ns, sigmas)
+    if stalled >= STALLED_LEVELS:
+        return (f"sigma does not converge with the basis up to {int(ns[-1])} modes: the "
+                f"differences between successive bases, {_differences(ns, sigmas)}, did not "
+                f"shrink at the last {stalled} levels, so no basis up to {max_n} modes can be "
+                "shown to resolve it")
+    floor = sigma_floor(sigmas[-1])
+    if math.isfinite(err) and err > tol and delta[-1] > floor and delta[-1] < delta[-2]:
+        c = math.log(delta[-2] / delta[-1]) / (float(ns[-1]) - float(ns[-2]))
+        need = float(ns[-2]) + math.log(err / tol) / c
+        if need > max_n:
+            return (f"the error estimate is {err:.3g} with {int(ns[-1])} modes and shrinks like "
+                    f"exp(-{c:.3g} N) (differences {_differences(ns, sigmas)}): tol = {tol:.3g} "
+                    f"would need about {need:.0f} modes, beyond the largest basis, {max_n}")
+    return None
+
+
 def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", max_n=MAX_N):
     """Continuum equilibria at amplitudes ``etas``, each resolved to ``tol`` in sigma.
 
@@ -255,37 +363,60 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
     hist = [[] for _ in etas]        # (N, sigma, Equilibrium) of each amplitude
     out = [None] * etas.size
     last = [None] * etas.size
-    gone = {}
+    gone, hopeless = {}, {}
     pending = list(range(etas.size))
+    n_reached = levels[0]
     for n in levels:
         if not pending:
             break
+        n_reached = n
         rod = GalerkinRod(params, n, surface=surface)
-        for i, q in zip(pending, _solve_level(rod, etas[pending])):
+        fresh = [i for i in pending if not hist[i]]
+        warm = [i for i in pending if hist[i]]
+        got = dict(zip(fresh, _solve_level(rod, etas[fresh]))) if fresh else {}
+        if warm:
+            # an amplitude whose answers already stopped converging does not get the (costly)
+            # own route of this basis when the start from the previous answer fails
+            own = [_stalls([h[0] for h in hist[i]], [h[1] for h in hist[i]])[0] == 0 for i in warm]
+            got.update(zip(warm, _refine_level(rod, etas[warm], [hist[i][-1][2] for i in warm],
+                                               own)))
+        for i in pending:
+            q = got[i]
             if isinstance(q, EquilibriumError):
                 if hist[i]:
-                    # solutions that vanish as the basis grows: past the continuum end (or a
-                    # spurious discrete branch); no larger basis will resolve them
+                    # the smaller basis has a state here, this one (from that state and from
+                    # its own route) none: past the continuum end (no continuum solution) or a
+                    # basis still too small to hold the profile; neither is resolved, and the
+                    # next basis is not asked (it costs more and decides nothing)
                     gone[i] = (f"the {hist[i][-1][0]}-mode problem has an equilibrium there "
                                f"(sigma = {hist[i][-1][1]:.10g}) but the {n}-mode problem has "
-                               f"none ({q.reason}): a discrete artefact with no continuum "
-                               "solution behind it")
+                               f"none ({q.reason}): either there is no continuum solution there "
+                               "(past the end of the branch) or the bases up to "
+                               f"{hist[i][-1][0]} modes do not resolve it")
                 last[i] = q
                 continue
             last[i] = q
             hist[i].append((n, q.sigma, q))
-            err = estimate_error([h[0] for h in hist[i]], [h[1] for h in hist[i]], rod.residual_scale)
+            ns_i, s_i = [h[0] for h in hist[i]], [h[1] for h in hist[i]]
+            err = estimate_error(ns_i, s_i, rod.residual_scale)
             if err <= tol:
                 out[i] = hist[i][-2][2].with_error(err)
-        pending = [i for i in pending if out[i] is None and i not in gone]
-        if gone:
+            elif len(hist[i]) >= 3 and n < levels[-1]:
+                why = _hopeless(ns_i, s_i, err, tol, levels[-1])
+                if why is not None:
+                    hopeless[i] = why
+        pending = [i for i in pending if out[i] is None and i not in gone and i not in hopeless]
+        if gone or hopeless:
             break
     pending = [i for i in range(etas.size) if out[i] is None]
     if pending:
-        i = min(gone) if gone else pending[0]
+        stopped = sorted(set(gone) | set(hopeless))
+        i = stopped[0] if stopped else pending[0]
         q = last[i]
         if i in gone:
             why = gone[i]
+        elif i in hopeless:
+            why = hopeless[i]
         elif isinstance(q, EquilibriumError):
             why = f"the {levels[-1]}-mode problem has no continuum state there ({q})"
         else:
@@ -295,7 +426,7 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
                    "converges only algebraically, and past it there is no continuum solution")
         raise EquilibriumError(
             f"sigma at eta = {etas[i]:.10g} is not resolved to tol = {tol:.3g} (bases tried up to "
-            f"{n} modes): {why}", "unresolved", why, float(etas[i]))
+            f"{n_reached} modes): {why}", "unresolved", why, float(etas[i]))
     return out
 
 

@@ -62,7 +62,7 @@ import numpy as np
 from .params import Params, check_int
 
 __all__ = ["TruncationStudy", "truncation_study", "continuum_sigma", "DEFAULT_STUDY_N_MODES", "QUANTITY_NAMES",
-           "CLOSED_FORM_ULPS", "REFERENCE_NODES"]
+           "CLOSED_FORM_ULPS", "REFERENCE_NODES", "newton_floor"]
 
 #: Basis sizes of a study by default.
 DEFAULT_STUDY_N_MODES = (4, 6, 8, 12, 16, 24, 32, 48, 64)
@@ -476,6 +476,28 @@ class _Spec:
         return float(v), float(bar), "continuum end of gr.branch (continuum.ellipticity_limit)"
 
 
+#: Step tolerance of :meth:`FirstIntegralRod.solve` (relative to the unknowns' scales): the
+#: least Newton floor of a first-integral answer.
+FIRST_INTEGRAL_NEWTON_TOL = 1e-11
+
+
+def newton_floor(orbit):
+    """The residual-level error of sigma of a first-integral orbit: ``2 max(step, tol) max(|sigma|, 1e-3)``.
+
+    :meth:`FirstIntegralRod.solve` stops when its last Newton step, relative
+    to the scales of the unknowns (``max(|sigma|, 1e-3)`` for sigma), is below
+    :data:`FIRST_INTEGRAL_NEWTON_TOL` or stagnates below 1e-8 at the noise
+    floor of its quadratures; the root of its equations is then within about
+    one such step, and its quadrature noise moves that root by as much
+    (recorded as ``orbit.extra["last_step"]``; the tolerance where absent).
+    The difference of two node counts does not see this floor: both solves
+    follow the same Newton path.
+    """
+    step = float(orbit.extra.get("last_step", FIRST_INTEGRAL_NEWTON_TOL))
+    step = max(step if math.isfinite(step) else 1e-8, FIRST_INTEGRAL_NEWTON_TOL)
+    return 2.0 * step * max(abs(float(orbit.sigma)), 1e-3)
+
+
 def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
                     max_n=REFERENCE_MAX_N):
     """Continuum sigma at amplitudes ``etas`` from a route independent of the Galerkin basis.
@@ -483,7 +505,7 @@ def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
     The first-integral route (:meth:`FirstIntegralRod.walk` from eta = 0.01 in
     steps of at most 0.01, at :data:`REFERENCE_NODES` node counts; the answer
     of the finer one, its bar :func:`~galerkin_rod.resolution.estimate_error`
-    of the two).  Where that route fails, :func:`resolved_equilibria` at
+    of the two plus the finer one's Newton floor, :func:`newton_floor`).  Where that route fails, :func:`resolved_equilibria` at
     ``tol`` with up to ``max_n`` modes (a Galerkin route, said so in the
     method).  sigma is even in eta (Z2 symmetry), so ``|eta|`` is used.
 
@@ -505,11 +527,15 @@ def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
     at = np.searchsorted(grid, want)
     try:
         # steps down to 1e-5 only: a walk that needs smaller ones is at the end of the branch
-        s = [np.array([o.sigma for o in FirstIntegralRod(params, surface=surface, n_nodes=m).walk(
-            grid, min_step=1e-5)])[at] for m in REFERENCE_NODES]
-        bars = np.array([estimate_error(REFERENCE_NODES, pair) for pair in zip(*s)])
+        walks = [FirstIntegralRod(params, surface=surface, n_nodes=m).walk(grid, min_step=1e-5)
+                 for m in REFERENCE_NODES]
+        orbs = [[w[k] for k in at] for w in walks]
+        s = [np.array([o.sigma for o in row]) for row in orbs]
+        floors = np.array([newton_floor(o) for o in orbs[-1]])
+        bars = np.array([estimate_error(REFERENCE_NODES, pair) for pair in zip(*s)]) + floors
         return (s[-1], bars, f"first-integral route at {REFERENCE_NODES[1]} nodes (bar: against "
-                f"{REFERENCE_NODES[0]})")
+                f"{REFERENCE_NODES[0]}, plus the Newton floor of the {REFERENCE_NODES[1]}-node "
+                f"solve, {floors.min():.1g}-{floors.max():.1g})")
     except fails as exc:
         why = f"first-integral route failed ({exc}); "
     try:
