@@ -299,8 +299,12 @@ def _hopeless(ns, sigmas, err, tol, max_n):
     * stalled: the differences did not shrink by :data:`RHO_MAX` at the last
       :data:`STALLED_LEVELS` levels (no convergence measured at all);
     * out of reach: at the exponential rate measured by the last two
-      differences (the optimistic model: an algebraic tail needs more modes)
-      the bound falls below ``tol`` only beyond ``max_n`` modes.
+      differences per mode (the optimistic model: an algebraic tail needs
+      more modes) the bound falls below ``tol`` only beyond ``max_n`` modes.
+
+    Limitation: a sequence converging exponentially but slower than about
+    ``exp(-0.06 N)`` over N = 12..32 looks stalled in ``log N`` and is
+    refused, although ``tol`` might be reached by ``max_n`` modes.
     """
     stalled, delta = _stalls(ns, sigmas)
     if stalled >= STALLED_LEVELS:
@@ -308,10 +312,14 @@ def _hopeless(ns, sigmas, err, tol, max_n):
                 f"differences between successive bases, {_differences(ns, sigmas)}, did not "
                 f"shrink at the last {stalled} levels, so no basis up to {max_n} modes can be "
                 "shown to resolve it")
+    # the exponential model's rate: differences per mode, between the midpoints of their spans
+    n = [float(v) for v in ns[-3:]]
+    d = [abs(float(sigmas[-2]) - float(sigmas[-3])) / (n[1] - n[0]),
+         abs(float(sigmas[-1]) - float(sigmas[-2])) / (n[2] - n[1])]
     floor = sigma_floor(sigmas[-1])
-    if math.isfinite(err) and err > tol and delta[-1] > floor and delta[-1] < delta[-2]:
-        c = math.log(delta[-2] / delta[-1]) / (float(ns[-1]) - float(ns[-2]))
-        need = float(ns[-2]) + math.log(err / tol) / c
+    if math.isfinite(err) and err > tol and d[1] * (n[2] - n[1]) > floor and d[1] < d[0]:
+        c = math.log(d[0] / d[1]) / (0.5 * (n[2] - n[0]))
+        need = n[1] + math.log(err / tol) / c
         if need > max_n:
             return (f"the error estimate is {err:.3g} with {int(ns[-1])} modes and shrinks like "
                     f"exp(-{c:.3g} N) (differences {_differences(ns, sigmas)}): tol = {tol:.3g} "

@@ -273,3 +273,56 @@ def test_a_branch_lost_by_its_basis_costs_only_its_resolved_part():
         b = GalerkinRod(Params(0.005, 0.0, 0.0133), 24).branch()
     assert b.status == "unresolved" and len(b) < 30
     assert "does not resolve the branch beyond" in b.stop_reason
+
+
+# ----------------------------------------------------- a climb that cannot succeed stops
+def test_a_climb_whose_differences_do_not_shrink_is_refused_at_once():
+    """eps = 0.005, gamma = 0.0133 at eta = 0.0174 (a corner of bench_tolerance): sigma moves by
+    2e-2 per basis and the crease margin turns negative as N grows.  The climb used to go on to
+    64 modes (and, where Newton recovered, to 256: minutes) and to call the answer a discrete
+    artefact; it now stops at 32 modes, 'unresolved', saying why and where."""
+    p = Params(0.005, 0.0, 0.0133)
+    with pytest.raises(EquilibriumError) as info:
+        gr.equilibria(p, [0.0174], tol=1e-4)
+    e = info.value
+    assert e.status == "unresolved" and e.eta == 0.0174
+    assert "up to 32 modes" in str(e) and "did not shrink" in e.reason
+    # independent evidence that the refusal is the truth: 24 and 48 modes are 5e-2 apart,
+    # 500 times the tol asked for
+    s = [GalerkinRod(p, n).equilibria([0.0043, 0.0087, 0.0174], check=False)[-1].sigma
+         for n in (24, 48)]
+    assert abs(s[0] - s[1]) > 1e-2
+
+
+def test_the_stopping_rule_on_model_sequences():
+    """_hopeless on closed-form sequences: not converging (sigma ~ -0.1 log N) or too slow for
+    tol by 256 modes: a reason; exponential at the rates of the branch interior (0.15 per mode
+    and faster, docs/branch.md section 1; 3 exp(-0.15 N) reaches 2e-12 at N = 187) or a tol
+    within reach: None."""
+    from galerkin_rod.resolution import LEVELS, _hopeless
+    def why(f, k, tol):
+        ns = list(LEVELS[:k])
+        s = [f(n) for n in ns]
+        return _hopeless(ns, s, estimate_error(ns, s), tol, 256)
+    assert "did not shrink" in why(lambda n: 0.8 - 0.1 * math.log(n), 4, 1e-4)
+    assert why(lambda n: 0.8 - 0.1 * math.log(n), 3, 1e-4) is None         # one stall only
+    slow = lambda n: 0.27 + 3.0 * math.exp(-0.1 * n)       # |error| <= 2e-12 from N = 283 on
+    assert "would need about" in why(slow, 4, 2e-12)
+    assert why(slow, 4, 1e-6) is None                        # from N = 149 on: within reach
+    for rate in (0.15, 0.3, 0.8, 1.6):
+        for k in (3, 4, 5):
+            assert why(lambda n: 0.27 + 3.0 * math.exp(-rate * n), k, 2e-12) is None
+
+
+def test_reference_bar_includes_the_newton_floor_of_the_first_integral_route():
+    """The 512/1024-node difference does not see the Newton floor of the solves (both follow
+    the same Newton path); continuum_sigma adds the 1024-node one (2 x its last relative step,
+    at least 1e-11, times |sigma|)."""
+    from galerkin_rod.study import FIRST_INTEGRAL_NEWTON_TOL, continuum_sigma, newton_floor
+    vals, bars, method = continuum_sigma(CANONICAL, [0.05])
+    # the same walk as continuum_sigma's (from 0.01 to 0.05 in 5 equal steps)
+    orb = FirstIntegralRod(CANONICAL, n_nodes=1024).walk(np.linspace(0.01, 0.05, 6),
+                                                         min_step=1e-5)[-1]
+    assert newton_floor(orb) >= 2 * FIRST_INTEGRAL_NEWTON_TOL * abs(orb.sigma)
+    assert bars[0] >= newton_floor(orb) and "Newton floor" in method
+    assert vals[0] == orb.sigma
