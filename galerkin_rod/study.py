@@ -31,7 +31,7 @@ Quantities and their references
     ``GalerkinRod(p, N).equilibrium(eta).sigma`` against the first-integral
     route (:class:`galerkin_rod.first_integrals.FirstIntegralRod` at 512 and
     1024 nodes; bar: :func:`~galerkin_rod.resolution.estimate_error` of the
-    two), or, where that route fails, against
+    two plus the Newton floor of the finer solve, :func:`newton_floor`), or, where that route fails, against
     :func:`galerkin_rod.resolution.resolved_equilibria` at ``tol = 1e-11``;
     the estimate is ``Equilibrium.sigma_error``.
 ``("event", "crease")`` and ``("event", "ellipticity")``, optionally with a third element ``"eta"`` (default) or ``"sigma"``
@@ -505,8 +505,8 @@ def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
     The first-integral route (:meth:`FirstIntegralRod.walk` from eta = 0.01 in
     steps of at most 0.01, at :data:`REFERENCE_NODES` node counts; the answer
     of the finer one, its bar :func:`~galerkin_rod.resolution.estimate_error`
-    of the two plus the finer one's Newton floor, :func:`newton_floor`).  Where that route fails, :func:`resolved_equilibria` at
-    ``tol`` with up to ``max_n`` modes (a Galerkin route, said so in the
+    of the two plus the finer one's Newton floor, :func:`newton_floor`).
+    Where that route fails, :func:`resolved_equilibria` at ``tol`` with up to ``max_n`` modes (a Galerkin route, said so in the
     method).  sigma is even in eta (Z2 symmetry), so ``|eta|`` is used.
 
     Returns
