@@ -506,8 +506,8 @@ def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
     steps of at most 0.01, at :data:`REFERENCE_NODES` node counts; the answer
     of the finer one, its bar :func:`~galerkin_rod.resolution.estimate_error`
     of the two plus the finer one's Newton floor, :func:`newton_floor`).
-    Where that route fails, :func:`resolved_equilibria` at ``tol`` with up to ``max_n`` modes (a Galerkin route, said so in the
-    method).  sigma is even in eta (Z2 symmetry), so ``|eta|`` is used.
+    Where that route fails, :func:`resolved_equilibria` at ``tol`` with up
+    to ``max_n`` modes (a Galerkin route, said so in the method).  sigma is even in eta (Z2 symmetry), so ``|eta|`` is used.
 
     Returns
     -------
