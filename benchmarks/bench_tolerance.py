@@ -43,7 +43,7 @@ repository root::
 
     python benchmarks/bench_tolerance.py            # full run (about 20-30 minutes)
     python benchmarks/bench_tolerance.py --quick    # canonical only, 2 tols, warm only, scratch output
-    python benchmarks/bench_tolerance.py --readme   # README section from the JSON only
+    python benchmarks/bench_tolerance.py --readme   # README section and figure from the JSON only
 """
 from __future__ import annotations
 
@@ -580,7 +580,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true",
                     help="canonical case, tol 1e-4 and 1e-8, warm only, output to a scratch file")
     ap.add_argument("--readme", action="store_true",
-                    help="only regenerate the README section from results/tolerance.json")
+                    help="only regenerate the README section and the figure from results/tolerance.json")
     ap.add_argument("--out", default=None, help="JSON path (default results/tolerance.json)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -590,8 +590,10 @@ def main(argv=None):
     path = a.out or os.path.join(OUT, "tolerance.json")
     if a.readme:
         with open(path) as fh:
-            write_readme(_from_json(json.load(fh)))
-        print(f"wrote the tolerance section of {README}")
+            res = _from_json(json.load(fh))
+        write_readme(res)
+        plot(res, os.path.splitext(path)[0] + ".png")
+        print(f"wrote the tolerance section of {README} and the figure")
         return 0
     if a.quick and a.out is None:
         path = os.path.join(tempfile.gettempdir(), "galerkin_rod_tolerance", "tolerance_quick.json")
@@ -602,6 +604,7 @@ def main(argv=None):
     os.makedirs(os.path.dirname(path), exist_ok=True)
     with open(path, "w") as fh:
         json.dump(res, fh, indent=1, allow_nan=False)
+    res = _from_json(res)                 # the figure and the README read floats, not {"$float": ...}
     plot(res, os.path.splitext(path)[0] + ".png")
     if not a.quick:
         write_readme(res)

@@ -265,14 +265,15 @@ def _refine_level(rod, etas, starts, own_route=None):
     return out
 
 
-def _stalls(ns, sigmas):
+def _stalls(ns, sigmas, scale=1.0):
     """Number of last levels at which the difference of sigma per unit ``log N``,
     ``delta_j = |s_j - s_{j-1}| / log(N_j / N_{j-1})``, did not shrink by :data:`RHO_MAX`
-    (differences at the rounding floor count as shrinking); with the differences."""
+    (differences at the rounding floor :func:`sigma_floor` at ``scale`` count as shrinking);
+    with the differences."""
     ns = [float(n) for n in ns]
     s = [float(v) for v in sigmas]
     delta = [abs(s[j] - s[j - 1]) / math.log(ns[j] / ns[j - 1]) for j in range(1, len(s))]
-    floor = sigma_floor(s[-1]) if s else 0.0
+    floor = sigma_floor(s[-1], scale) if s else 0.0
     stalled = 0
     for j in range(1, len(delta)):
         stalled = stalled + 1 if (delta[j] > floor and not delta[j] < RHO_MAX * delta[j - 1]) else 0
@@ -289,12 +290,23 @@ def _differences(ns, sigmas):
 STALLED_LEVELS = 2
 
 
-def _hopeless(ns, sigmas, err, tol, max_n):
+def _below_floor(sigma, tol, scale):
+    """Why ``tol`` cannot be met at this problem's scale (:func:`sigma_floor` >= tol), or None."""
+    floor = sigma_floor(sigma, scale)
+    if floor < tol:
+        return None
+    return (f"tol = {tol:.3g} is not above the rounding floor of sigma at this problem's scale, "
+            f"{floor:.3g} (sigma_floor at residual scale {scale:.3g}): no basis can resolve it")
+
+
+def _hopeless(ns, sigmas, err, tol, max_n, scale=1.0):
     """Why climbing further cannot resolve this amplitude to ``tol`` by ``max_n`` modes, or None.
 
     ``ns``, ``sigmas``: the answers so far (at least three), ``err`` their
     :func:`estimate_error`.  Two tests, both on the differences per unit
-    ``log N`` (:func:`_stalls`; the levels alternate ratios 4/3 and 3/2):
+    ``log N`` (:func:`_stalls`; the levels alternate ratios 4/3 and 3/2),
+    after :func:`_below_floor` (``tol`` not above the rounding floor at
+    ``scale``, the problem's residual scale):
 
     * stalled: the differences did not shrink by :data:`RHO_MAX` at the last
       :data:`STALLED_LEVELS` levels (no convergence measured at all);
@@ -306,7 +318,10 @@ def _hopeless(ns, sigmas, err, tol, max_n):
     ``exp(-0.06 N)`` over N = 12..32 looks stalled in ``log N`` and is
     refused, although ``tol`` might be reached by ``max_n`` modes.
     """
-    stalled, delta = _stalls(ns, sigmas)
+    why = _below_floor(sigmas[-1], tol, scale)
+    if why is not None:
+        return why
+    stalled, delta = _stalls(ns, sigmas, scale)
     if stalled >= STALLED_LEVELS:
         return (f"sigma does not converge with the basis up to {int(ns[-1])} modes: the "
                 f"differences between successive bases, {_differences(ns, sigmas)}, did not "
@@ -316,8 +331,8 @@ def _hopeless(ns, sigmas, err, tol, max_n):
     n = [float(v) for v in ns[-3:]]
     d = [abs(float(sigmas[-2]) - float(sigmas[-3])) / (n[1] - n[0]),
          abs(float(sigmas[-1]) - float(sigmas[-2])) / (n[2] - n[1])]
-    floor = sigma_floor(sigmas[-1])
-    if math.isfinite(err) and err > tol and d[1] * (n[2] - n[1]) > floor and d[1] < d[0]:
+    moving = d[1] * (n[2] - n[1]) > sigma_floor(sigmas[-1], scale)
+    if math.isfinite(err) and err > tol and moving and d[1] < d[0]:
         c = math.log(d[0] / d[1]) / (0.5 * (n[2] - n[0]))
         need = n[1] + math.log(err / tol) / c
         if need > max_n:
@@ -385,7 +400,8 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
         if warm:
             # an amplitude whose answers already stopped converging does not get the (costly)
             # own route of this basis when the start from the previous answer fails
-            own = [_stalls([h[0] for h in hist[i]], [h[1] for h in hist[i]])[0] == 0 for i in warm]
+            own = [_stalls([h[0] for h in hist[i]], [h[1] for h in hist[i]], rod.residual_scale)[0]
+                   == 0 for i in warm]
             got.update(zip(warm, _refine_level(rod, etas[warm], [hist[i][-1][2] for i in warm],
                                                own)))
         for i in pending:
@@ -409,8 +425,9 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
             err = estimate_error(ns_i, s_i, rod.residual_scale)
             if err <= tol:
                 out[i] = hist[i][-2][2].with_error(err)
-            elif len(hist[i]) >= 3 and n < levels[-1]:
-                why = _hopeless(ns_i, s_i, err, tol, levels[-1])
+            elif n < levels[-1]:
+                why = (_below_floor(s_i[-1], tol, rod.residual_scale) if len(hist[i]) < 3 else
+                       _hopeless(ns_i, s_i, err, tol, levels[-1], rod.residual_scale))
                 if why is not None:
                     hopeless[i] = why
         pending = [i for i in pending if out[i] is None and i not in gone and i not in hopeless]

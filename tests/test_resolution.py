@@ -326,3 +326,16 @@ def test_reference_bar_includes_the_newton_floor_of_the_first_integral_route():
     assert newton_floor(orb) >= 2 * FIRST_INTEGRAL_NEWTON_TOL * abs(orb.sigma)
     assert bars[0] >= newton_floor(orb) and "Newton floor" in method
     assert vals[0] == orb.sigma
+
+
+def test_a_tol_below_the_rounding_floor_of_a_large_gamma_problem_is_refused_at_once():
+    """(0.423, 0, 1000): residual scale 1.1e4, so sigma_floor is 1.1e-10 and tol = 1e-10 cannot
+    be met; the climb used to go on to 128 modes and call the rounding noise of sigma (2e-11
+    between bases) a failure to converge."""
+    p = Params(0.423, 0.0, 1000.0)
+    with pytest.raises(EquilibriumError) as info:
+        gr.equilibria(p, [6.08543e-05], tol=1e-10)
+    assert info.value.status == "unresolved" and "rounding floor" in info.value.reason
+    assert "up to 12 modes" in str(info.value)            # the first basis decides
+    q = gr.equilibria(p, [6.08543e-05], tol=1e-8)[0]        # a tol above the floor: resolved
+    assert sigma_floor(q.sigma, q.model.residual_scale) <= q.sigma_error <= 1e-8
