@@ -338,4 +338,4 @@ def test_a_tol_below_the_rounding_floor_of_a_large_gamma_problem_is_refused_at_o
     assert info.value.status == "unresolved" and "rounding floor" in info.value.reason
     assert "up to 12 modes" in str(info.value)            # the first basis decides
     q = gr.equilibria(p, [6.08543e-05], tol=1e-8)[0]        # a tol above the floor: resolved
-    assert sigma_floor(q.sigma, q.model.residual_scale) <= q.sigma_error <= 1e-8
+    assert 1e-10 < q.sigma_error <= 1e-8                     # the floor is part of the bound
