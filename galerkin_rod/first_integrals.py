@@ -685,6 +685,14 @@ class FirstIntegralRod:
                                 orb.mu_max, self._saddle_last)
                 if chart is not None:
                     orb.extra["log_gap"] = float(z[0])
+                # the Newton floor: the step still to go, J^-1 r (in the solver's unknowns);
+                # with eta prescribed its last entry bounds the error of sigma
+                try:
+                    nxt = np.linalg.solve(J, -r)
+                except np.linalg.LinAlgError:
+                    nxt = np.full(k, np.nan)
+                orb.extra["next_step"] = nxt
+                orb.extra["sigma_floor"] = abs(float(nxt[2])) if k > 2 else 0.0
                 orb.extra["iterations"] = it + 1
                 orb.extra["residual"] = r
                 orb.extra["last_step"] = step
@@ -802,14 +810,13 @@ class FirstIntegralRod:
         difference quotients.
 
         ``mu_min`` is measured against the size of the orbit, ``mu0 - mu_min``
-        (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``m`` against
-        its magnitude (at least 1e-12), ``sigma`` against its magnitude (at
-        least 1e-3).  Measuring M from the straight state's value is what makes
+        (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``m`` and
+        ``sigma`` against their magnitudes (at least 1e-3).  Measuring M from the straight state's value is what makes
         large gamma solvable: at gamma = 1e4, M = 1019 and M0 differ in the
         fifth digit, and at fixed M a relative step of 1e-6 in M or in sigma
         moves the period by 3 %.
         """
-        out = [max(abs(self.mu0 - y[0]), 1e-6 * self.mu0), max(abs(y[1]), 1e-12)]
+        out = [max(abs(self.mu0 - y[0]), 1e-6 * self.mu0), max(abs(y[1]), 1e-3)]
         out += [max(abs(v), 1e-3) for v in y[2:]]
         return np.array(out)
 

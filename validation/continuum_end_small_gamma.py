@@ -105,20 +105,31 @@ def route_c(lib):
 
 
 def route_e():
-    """gr.equilibria (resolved, tol 1e-9) against first-integral orbits at the same amplitudes."""
+    """gr.equilibria (resolved, tol 1e-9) against first-integral orbits at the same amplitudes.
+
+    The orbits are solved on 1024 and 2048 nodes; their bar is the change between the two
+    (the quadrature) plus twice the Newton floor (the sigma entry of the step still to go,
+    ``J^-1 r``: in the saddle chart the residual floors at 1e-9..1e-8)."""
     eqs = gr.equilibria(P, list(ETAS_SMOOTH), tol=1e-9)
-    rod = FirstIntegralRod(P, n_nodes=1024)
+    rods = [FirstIntegralRod(P, n_nodes=n) for n in (1024, 2048)]
     rows = []
     for eta, q in zip(ETAS_SMOOTH, eqs):
         f = GalerkinRod(P, q.n_modes).fields(q.a)
-        o = rod.solve(eta, rod.guess_from_fields(f.mu, f.mu_x, f.theta_x, q.sigma))
+        orbs = [r.solve(eta, r.guess_from_fields(f.mu, f.mu_x, f.theta_x, q.sigma)) for r in rods]
+        o = orbs[-1]
+        res = float(np.max(np.abs(o.extra["residual"])))
+        floor = max(orb.extra["sigma_floor"] for orb in orbs)
+        bar = abs(orbs[1].sigma - orbs[0].sigma) + 2 * floor
+        diff = o.sigma - q.sigma
         rows.append({"eta": eta, "galerkin_sigma": q.sigma, "galerkin_sigma_error": q.sigma_error,
-                     "galerkin_n_modes": q.n_modes, "orbit_sigma": o.sigma,
-                     "orbit_residual": float(np.max(np.abs(o.extra["residual"]))),
+                     "galerkin_n_modes": q.n_modes, "orbit_sigma": o.sigma, "orbit_bar": bar,
+                     "orbit_residual": res, "orbit_newton_floor": floor,
+                     "orbit_node_change": abs(orbs[1].sigma - orbs[0].sigma),
                      "saddle_chart": "log_gap" in o.extra, "log_gap": o.extra.get("log_gap"),
-                     "difference": o.sigma - q.sigma})
-    for r in rows:
-        r["covers"] = abs(r["difference"]) <= r["galerkin_sigma_error"] + 10 * r["orbit_residual"]
+                     "difference": diff,
+                     "covers": abs(diff) <= q.sigma_error + bar,
+                     "galerkin_bar_covers_alone": abs(diff) <= q.sigma_error + abs(orbs[1].sigma - orbs[0].sigma),
+                     "understatement": abs(diff) / q.sigma_error if q.sigma_error > 0 else None})
     return {"rows": rows}
 
 
@@ -132,6 +143,8 @@ def make_claims(res):
     fit_txt = (f"fit sigma_N = {fit['inf']:.5f} + C N^-{fit['q']:.2f} (stderr {fit['stderr'][0]:.0e})"
                if "inf" in fit else "power fit failed")
     e_ok = all(r["covers"] for r in e["rows"])
+    n_cov = sum(r["covers"] for r in e["rows"])
+    dmax = max(abs(r["difference"]) for r in e["rows"])
     return [claim(
         "continuum end of the small-gamma branch of issue 10 (orbits near a uniform state)", "-",
         f"branch(): eta_e = {ref['eta']:.7f} +- {ref['eta_error']:.1e}, sigma_e = {ref['sigma']:.7f} +- "
@@ -140,10 +153,11 @@ def make_claims(res):
         f"(spread {lib['eta_spread_over_N']:.0e} in eta); gr.branch: {lib['gr_branch'].get('status')}",
         f"discrete events N = {N_DISCRETE[0]}..{N_DISCRETE[-1]}: sigma_N up to {lower:.6f} "
         f"({'below' if inside else 'NOT below'} sigma_e, as a lower bound must be); {fit_txt}; "
-        f"resolved gr.equilibria vs the chart's orbits before the fold: "
-        f"{'all agree within the bars' if e_ok else 'NOT all agree'} "
-        f"(max |diff| {max(abs(r['difference']) for r in e['rows']):.0e})",
-        "agrees" if lib["same_within_bars"] and inside and e_ok else "qualified: see json", SRC)]
+        f"resolved gr.equilibria vs the chart's orbits before the fold: max |diff| {dmax:.0e}, "
+        f"{n_cov}/{len(e['rows'])} within the two bars",
+        ("agrees" if e_ok else f"end point agrees (bars {ref['eta_error']:.0e}); qualified: the orbits' "
+         f"Newton-floor bars under-state their {dmax:.0e} bias near the plateau")
+        if lib["same_within_bars"] and inside else "qualified: see json", SRC)]
 
 
 def plot(res, claims):
@@ -156,8 +170,10 @@ def plot(res, claims):
     ax[0].loglog(n, ref["sigma"] - s, "o-", label=r"$\sigma_e - \sigma_N$ (discrete events)")
     fit = c["power_fit_sigma"]
     if "inf" in fit:
-        ax[0].loglog(n, fit["C"] * n ** -fit["q"], ":",
-                     label=rf"fit: $\sigma_\infty = {fit['inf']:.5f}$, $C N^{{-{fit['q']:.2f}}}$")
+        nn = np.geomspace(n[0], n[-1], 100)
+        ax[0].loglog(nn, ref["sigma"] - (fit["inf"] + fit["C"] * nn ** -fit["q"]), ":",
+                     label=rf"fit $\sigma_N = \sigma_\infty + C N^{{-q}}$: $\sigma_\infty = {fit['inf']:.5f}$, "
+                           rf"$q = {fit['q']:.2f}$")
     ax[0].set_xlabel(r"$N$ (Galerkin modes)")
     ax[0].set_ylabel(r"$\sigma_e - \sigma_N$")
     ax[0].set_title(r"route (c): discrete events approach the continuum end from beyond")

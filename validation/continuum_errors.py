@@ -16,8 +16,9 @@ truncated surface; the reference is the independent first-integral route
 4. where the estimate itself fails: :func:`estimate_error` on small bases
    (pre-asymptotic) and near the singular end (algebraic convergence), and
    ``resolved_equilibria`` past the continuum end (status ``"unresolved"``);
-5. branches whose continuum end the library cannot locate (the small-gamma
-   case and gamma = 1e4): status and reason;
+5. the hard ends of issue 10 through ``gr.branch(p)`` (the small-gamma case,
+   whose orbits pass a uniform state, and gamma = 1e4): status, and the
+   continuum end where it is located, or the reason where it is not;
 6. the refusal of discrete states without a continuum solution (the
    reproducers of issue 10).
 
@@ -184,12 +185,15 @@ def unlocated():
     out = {}
     for name, p in UNLOCATED.items():
         t = time.perf_counter()
-        b = GalerkinRod(p).branch()
+        b = gr.branch(p)
         disc = [e for e in b.events_of("ellipticity") if e.discrete]
+        cont = [e for e in b.events_of("ellipticity") if not e.discrete]
         out[name] = {"params": list(p.as_tuple()), "status": b.status, "stop_reason": b.stop_reason,
-                     "seconds": time.perf_counter() - t,
+                     "seconds": time.perf_counter() - t, "n_modes": b.metadata.get("n_modes"),
                      "discrete_event": {"eta": disc[0].eta, "sigma": disc[0].sigma} if disc else None,
-                     "continuum_event": bool([e for e in b.events_of("ellipticity") if not e.discrete])}
+                     "continuum_event": ({"eta": cont[0].eta, "sigma": cont[0].sigma,
+                                          "eta_error": cont[0].eta_error,
+                                          "sigma_error": cont[0].sigma_error} if cont else None)}
     return out
 
 
@@ -239,9 +243,13 @@ def make_claims(res):
               "past the end: " + ", ".join(f"{k}: {v.get('status')}" for k, v in
                                           res["estimate_failures"]["past_the_end"].items()),
               "explained: the geometric tail factor assumes monotone convergence", SRC),
-        claim("branches whose continuum end cannot be located", "-",
-              "; ".join(f"{k}: status {v['status']}" for k, v in un.items()),
-              "-", "explained: the first-integral route cannot start; the branch says so", SRC),
+        claim("the hard ends of issue 10 (gr.branch)", "-",
+              "; ".join(f"{k}: status {v['status']}" + (
+                  f", end eta = {v['continuum_event']['eta']:.7f} +- {v['continuum_event']['eta_error']:.0e}"
+                  if v["continuum_event"] else ", no continuum end") for k, v in un.items()),
+              "-", ("located" if all(v["continuum_event"] for v in un.values()) else
+                    "explained: where the first-integral route cannot converge the branch ends "
+                    "'unresolved' and says so (gamma = 1e4: docs/continuum.md section 3)"), SRC),
         claim("states without a continuum solution are refused", "-",
               "; ".join(f"{k}: {v.get('status') if v['raised'] else 'returned with sigma_error ' + format(v['sigma_error'][-1], '.2g')}"
                         for k, v in rf.items()),
