@@ -168,6 +168,7 @@ class FirstIntegralRod:
         self._jacobian_last = None
         self._jacobian_chart = "turning"
         self._M0_affine = None
+        self._partner_ext = None
         #: evaluate eq. (C) on the orbit in extended precision (set for solves in the saddle
         #: chart, where the p-dependent part of H is 1e-13 of H near the turning point)
         self.extended = False
@@ -277,6 +278,16 @@ class FirstIntegralRod:
         mu = mbar - delta * np.cos(phi)
         s = np.sin(phi)
         C = self.turning_value(mu_min, M, sigma)
+        # the nodes in extended precision for the level differences: near a turning point H - C
+        # is set by mu - mu_min = Delta (1 - cos phi), 1e-5 of Delta at the first node, which a
+        # double near mu0 = 47 carries to 2e-6 only when the orbit is 4e-4 wide (gamma = 1e4)
+        ld = np.longdouble
+        mu_ext = None
+        if self.extended and self._quadratic_q:
+            top = ld(mu_max)
+            if self._partner_ext is not None and self._partner_ext[0] == mu_max:
+                top = self._partner_ext[1]
+            mu_ext = (ld(mu_min) + top) / 2 - (top - ld(mu_min)) / 2 * np.cos(phi).astype(ld)
         w = self.w
         # initial v: from the linearisation, p^2 ~ -2 (d C/d mu)(mu - mu_min) / (d C / d(p^2))
         if v_guess is None:
@@ -289,7 +300,7 @@ class FirstIntegralRod:
             p = v * s
             q, w0, wp, pp, pq, qq = self._orbit_partials(mu, p, M, sigma, q)
             if self.extended and self._quadratic_q:
-                F = self._level_gap_on_orbit(mu, p, M, sigma, C) / (s * s)
+                F = self._level_gap_on_orbit(mu_ext, p, M, sigma, C) / (s * s)
             else:
                 F = (w0 - p * wp - M * q - float(C)) / (s * s)  # eq. (C): H - C
             dF = -v * (pp * qq - pq * pq) / qq                   # dC/dp = -p det L / w_qq
@@ -316,7 +327,7 @@ class FirstIntegralRod:
         self._v_last, self._delta_last = v, delta
         p = v * s
         if self.extended and self._quadratic_q:
-            q = self._level_gap_on_orbit(mu, p, M, sigma, C, with_q=True)[1]
+            q = self._level_gap_on_orbit(mu_ext, p, M, sigma, C, with_q=True)[1]
         else:
             q = self._q_of(mu, p, M, sigma, q)
         dxdphi = delta / v
@@ -538,10 +549,27 @@ class FirstIntegralRod:
             if (x is not None and x > mu_min and f_df(x)[1] * slope_min < 0
                     and abs(x - last) < 0.1 * (last - mu_min)):
                 self._partner_last = x
+                self._refine_partner(x, C, M, sigma)
                 return x
         x = self._first_return(mu_min, M, sigma)[1]
         self._partner_last = x
+        self._refine_partner(x, C, M, sigma)
         return x
+
+    def _refine_partner(self, x, C, M, sigma):
+        """The partner in extended precision (two Newton steps on the level from the double
+        root ``x``), kept with ``x`` for :meth:`orbit`: a double near mu0 = 47 misses the
+        level by ``C'(x)`` times half an ulp, which at the last node before the turning point
+        is not small next to ``H - C`` (gamma = 1e4)."""
+        if not (self.extended and self._quadratic_q):
+            self._partner_ext = None
+            return
+        xl = np.longdouble(x)
+        slope = self._turning_q_and_partials(x, M, sigma)[2]
+        if slope != 0.0:
+            for _ in range(2):
+                xl = xl - (self.turning_value(xl, M, sigma) - C) / np.longdouble(slope)
+        self._partner_ext = (x, xl)
 
     def _residual(self, z, eta):
         mu_min, M, sigma = z
@@ -590,7 +618,9 @@ class FirstIntegralRod:
             if eta is not None:
                 raise ValueError(f"eta = {eta!r} and sigma = {sigma!r}: prescribe one of them")
             sigma = check_scalar("sigma", sigma)
-            guess = (guess[0], guess[1], sigma) + guess[3:]
+            # the guess keeps its offset from the straight state, M - M0(sigma) (at gamma = 1e4 a
+            # guess with the old M at the new sigma lies far off the branch)
+            guess = (guess[0], guess[1] + self._M0(sigma) - self._M0(guess[2]), sigma) + guess[3:]
         # the unknowns: the turning point mu_min, or near a uniform state the log of the level
         # gap (see _SaddleChart), then M and sigma
         # the pointwise Newton of orbit() follows the branch of the level set nearest to its
@@ -669,7 +699,7 @@ class FirstIntegralRod:
             # in the saddle chart the residual's noise floor (SADDLE_RESIDUAL) sets the steps'
             # floor too: a step below SADDLE_STEP with the residual under its floor is converged
             settled = chart is not None and step < self.SADDLE_STEP
-            floor_hits += bool(fresh and step < 1e-8 and small_residual)
+            floor_hits += bool(fresh and step < 1e-6 and small_residual)
             if (step < tol or (fresh and stagnating) or settled or floor_hits >= 2) and small_residual:
                 self.add_margins(orb)
                 if not orb.legendre_margin > 0:

@@ -214,3 +214,25 @@ def test_small_gamma_branch_ends_at_the_same_continuum_limit_from_any_basis():
     a, b_ = ends
     assert abs(a.eta - b_.eta) <= a.eta_error + b_.eta_error
     assert abs(a.sigma - b_.sigma) <= a.sigma_error + b_.sigma_error
+
+
+def test_gamma_1e4_branch_ends_at_the_continuum_limit_its_discrete_events_approach():
+    """Issue 10, gamma = 1e4 (orbits 1e-5 of mu0 wide, M = 1019): the branch ends at the
+    continuum limit, the same from 16 and 32 modes; independent route: the N-mode events
+    lie beyond it and approach it as N grows (algebraically, like the canonical case)."""
+    from galerkin_rod import GalerkinRod, Params
+    p = Params(0.05, 0.5, 1e4)
+    ends, gaps = [], []
+    for n in (16, 32):
+        b = GalerkinRod(p, n).branch()
+        assert b.status == "completed", b.stop_reason
+        c = [e for e in b.events_of("ellipticity") if not e.discrete][0]
+        d = [e for e in b.events_of("ellipticity") if e.discrete][0]
+        assert c.eta_error < 3e-6 * c.eta and c.sigma_error < 3e-6
+        assert d.eta > c.eta + c.eta_error and d.sigma < c.sigma - c.sigma_error
+        ends.append(c)
+        gaps.append(d.eta - c.eta)
+    a, b_ = ends
+    assert abs(a.eta - b_.eta) <= a.eta_error + b_.eta_error
+    assert abs(a.sigma - b_.sigma) <= a.sigma_error + b_.sigma_error
+    assert gaps[1] < 0.6 * gaps[0]          # 16 -> 32 modes: N^-1.8 predicts 0.29
