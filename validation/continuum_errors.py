@@ -247,7 +247,8 @@ def make_claims(res):
               "; ".join(f"{k}: status {v['status']}" + (
                   f", end eta = {v['continuum_event']['eta']:.7f} +- {v['continuum_event']['eta_error']:.0e}"
                   if v["continuum_event"] else ", no continuum end") for k, v in un.items()),
-              "-", ("located" if all(v["continuum_event"] for v in un.values()) else
+              "-", ("agrees: both ends located (checks: continuum_end_small_gamma.py, tests/test_branch_rod.py)"
+                    if all(v["continuum_event"] for v in un.values()) else
                     "explained: where the first-integral route cannot converge the branch ends "
                     "'unresolved' and says so (gamma = 1e4: docs/continuum.md section 3)"), SRC),
         claim("states without a continuum solution are refused", "-",
