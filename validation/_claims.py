@@ -76,3 +76,14 @@ def plot_only(name, plot):
     res = load_results(name)
     plot(res, res.get("claims", []))
     return True
+
+
+def publish(name, res, t0, make_claims, plot):
+    """The end of a script's run: the wall time into ``res``, its claims, the JSON, the figure."""
+    import time
+    res["seconds"] = time.perf_counter() - t0
+    claims = make_claims(res)
+    write(name, res, claims)
+    plot(res, claims)
+    print(f"{res['seconds']:.1f} s")
+    return claims

@@ -37,7 +37,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import claim, figure, finish, plot_only, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, publish  # noqa: E402
 from scipy.optimize import curve_fit  # noqa: E402
 
 import galerkin_rod as gr  # noqa: E402
@@ -198,11 +198,7 @@ def main():
     res = {"params": list(P.as_tuple()), "library": lib}
     res["route_c"] = route_c(lib)
     res["route_e"] = route_e()
-    res["seconds"] = time.perf_counter() - t0
-    claims = make_claims(res)
-    write("continuum_end_small_gamma", res, claims)
-    plot(res, claims)
-    print(f"{res['seconds']:.1f} s")
+    publish("continuum_end_small_gamma", res, t0, make_claims, plot)
 
 
 if __name__ == "__main__":

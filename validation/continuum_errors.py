@@ -37,7 +37,7 @@ import math  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
-from _claims import claim, figure, finish, plot_only, write  # noqa: E402
+from _claims import claim, figure, finish, plot_only, publish  # noqa: E402
 
 import galerkin_rod as gr  # noqa: E402
 from galerkin_rod import CANONICAL, Params  # noqa: E402
@@ -294,11 +294,7 @@ def main():
            "tolerance_driven": tolerance_driven(ref), "fixed_bases": fixed_bases(ref),
            "branch_points": branch_points(), "estimate_failures": estimate_failures(ref),
            "unlocated": unlocated(), "refusals": refusals()}
-    res["seconds"] = time.perf_counter() - t0
-    claims = make_claims(res)
-    write("continuum_errors", res, claims)
-    plot(res, claims)
-    print(f"{res['seconds']:.1f} s")
+    publish("continuum_errors", res, t0, make_claims, plot)
 
 
 if __name__ == "__main__":
