@@ -251,7 +251,20 @@ class FirstIntegralRod:
         eq. (M), whose ``M - w_q`` cancels to 1e-6 of M at gamma = 1e4."""
         mu, p = mu.astype(np.longdouble), p.astype(np.longdouble)
         k, i = self._orbit_exps[:, 0], self._orbit_exps[:, 1]
-        table = mu[None, :] ** k[:, None].astype(np.longdouble) * p[None, :] ** i[:, None]
+        # power tables by repeated multiplication (pow in long double is slow), then gathers
+        kmin, kmax, imax = min(int(k.min()), 0), max(int(k.max()), 0), int(i.max())
+        mus = np.empty((kmax - kmin + 1, mu.size), np.longdouble)
+        mus[-kmin] = 1.0
+        for j in range(1, kmax + 1):
+            mus[-kmin + j] = mus[-kmin + j - 1] * mu
+        inv = 1.0 / mu
+        for j in range(1, -kmin + 1):
+            mus[-kmin - j] = mus[-kmin - j + 1] * inv
+        ps = np.empty((imax + 1, p.size), np.longdouble)
+        ps[0] = 1.0
+        for j in range(1, imax + 1):
+            ps[j] = ps[j - 1] * p
+        table = mus[k - kmin] * ps[i]
         V = self._orbit_coeffs @ table
         w0, wq, wqq, wp, wpq, wpqq = V[:6] + np.longdouble(sigma) * V[6:]
         M = np.longdouble(M)
@@ -296,10 +309,13 @@ class FirstIntegralRod:
         q = None
         ok = False
         prev = np.inf
+        # with extended levels: double-precision steps first, extended ones from a step of 1e-4
+        # on (two or three of them: Newton converges quadratically from there)
+        ext_phase = False
         for it in range(60):
             p = v * s
             q, w0, wp, pp, pq, qq = self._orbit_partials(mu, p, M, sigma, q)
-            if self.extended and self._quadratic_q:
+            if ext_phase:
                 F = self._level_gap_on_orbit(mu_ext, p, M, sigma, C) / (s * s)
             else:
                 F = (w0 - p * wp - M * q - float(C)) / (s * s)  # eq. (C): H - C
@@ -312,6 +328,10 @@ class FirstIntegralRod:
             dv = np.clip(dv, -np.inf, lim)
             v = v - dv
             step = float(np.max(np.abs(dv) / np.abs(v)))
+            if mu_ext is not None and not ext_phase:
+                if step < 1e-4 or it >= 12:
+                    ext_phase, prev = True, np.inf
+                continue
             # converged, or stagnating at the rounding level of C - H
             at_rounding = np.all(np.abs(F) * s * s <= 64 * self._level_eps * (1.0 + abs(float(C))))
             # (quadratic convergence: the next step would be ~ step^3 / prev^2, below rounding)
