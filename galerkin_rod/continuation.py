@@ -106,7 +106,7 @@ import numpy as np
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
-from .newton import (DENSE, LU, NewtonResult, amplitude_vector, batch_targets, bordered_matrix,
+from .newton import (DENSE, LU, POLISHED, NewtonResult, Policy, amplitude_vector, batch_targets, bordered_matrix,
                      bordered_newton, bordered_newton_batch, equilibrium_result, newton,
                      residual_scale)
 from .params import check_scalar
@@ -119,6 +119,12 @@ __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_
 #: near a branch point the corrector is ill-conditioned and legitimately
 #: moves by more than the (tiny) bracket.
 _JUMP_FLOOR = 1e-6
+
+#: The pseudo-arclength corrector: :data:`~galerkin_rod.newton.POLISHED` whose polish steps
+#: reuse the Jacobian of the last Newton step (the Newton steps, whose count sets the step
+#: size, are unchanged).  The re-solves of an event location keep fresh Jacobians: near a
+#: branch point chord polishing stalls earlier and moves the located point by ~1e-8.
+_CORRECTOR = Policy(polish_steps=POLISHED.polish_steps, polish_chord=True)
 
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
@@ -377,8 +383,7 @@ class _Point:
     sigma: float
     eta: float
     tau: np.ndarray | None          # unit tangent (metric M), shape (n+1,)
-    eigs: np.ndarray                # ascending Hessian eigenvalues
-    n_negative: int
+    n_negative: int                 # negative eigenvalues of the Hessian
     values: dict = field(default_factory=dict)  # user test functions
     fold: float = math.nan          # d sigma / ds
     det_sign: float = math.nan      # sign det [[H, g_sigma], [tau^T]]
@@ -422,6 +427,39 @@ def _hermite(theta, lo, hi, dz_dtheta):
     h00, h10 = 2 * w ** 3 - 3 * w ** 2 + 1, w ** 3 - 2 * w ** 2 + w
     h01, h11 = -2 * w ** 3 + 3 * w ** 2, w ** 3 - w ** 2
     return (h00 * p0.z + h10 * h * dz_dtheta(p0.tau) + h01 * p1.z + h11 * h * dz_dtheta(p1.tau))
+
+
+def _n_negative(H, rel=0.0):
+    """Number of eigenvalues of the symmetric ``H`` below ``-rel * max(1, max |eig|)``.
+
+    ``rel = 0``: the inertia of the Bunch-Kaufman factorisation ``H = L D L^T``
+    (LAPACK ``dsytrf``; Sylvester's law: the negative eigenvalues of the 1x1 and
+    2x2 blocks of ``D``).  ``rel > 0``: a Cholesky factorisation of
+    ``H + rel * max(1, max |H_kk|) I`` (``max |H_kk| <= max |eig|``) proves there
+    is none; otherwise the eigenvalues decide.
+    """
+    if rel:
+        shift = rel * max(1.0, float(np.abs(np.diagonal(H)).max()))
+        try:
+            np.linalg.cholesky(H + shift * np.eye(H.shape[0]))
+            return 0
+        except np.linalg.LinAlgError:
+            eigs = np.linalg.eigvalsh(H)
+            return int(np.sum(eigs < -rel * max(1.0, float(np.abs(eigs).max()))))
+    from scipy.linalg.lapack import dsytrf
+    ldl, ipiv, info = dsytrf(H, lower=1)
+    if info < 0 or not np.isfinite(ldl).all():
+        return int(np.sum(np.linalg.eigvalsh(H) < 0.0))
+    d = np.diagonal(ldl)
+    pairs = np.flatnonzero(ipiv < 0)
+    neg = int(np.count_nonzero(d[ipiv > 0] < 0.0))
+    k = 0
+    while k < pairs.size:                     # 2x2 blocks: consecutive negative pivots
+        j = pairs[k]
+        det = d[j] * d[j + 1] - ldl[j + 1, j] ** 2
+        neg += 1 if det < 0.0 else 2 if d[j] + d[j + 1] < 0.0 else 0
+        k += 2
+    return neg
 
 
 def _flips(f, g):
@@ -470,30 +508,52 @@ class _Tracer:
         """``[[H, g_sigma], [row]]`` at ``(a, sigma)`` (the Newton matrix of the corrector)."""
         return DENSE.bordered(self.d, a, sigma, row)
 
-    def tangent(self, a, sigma, row):
-        """Unit tangent solving ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular)."""
-        J = self.bordered(a, sigma, row)
+    def frame(self, a, sigma, row):
+        """``(H, tau, det_sign)`` at ``(a, sigma)``: the Hessian, the unit tangent solving
+        ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular) and the sign of
+        ``det [[H, g_sigma], [tau^T]]`` (NaN without a tangent).
+
+        One LU factorisation of ``K = [[H, g_sigma], [row]]`` gives both: by Cramer's
+        rule ``K^{-1} e_last`` is the cofactor vector ``w`` of the last row over
+        ``det K``, so ``det [[H, g_sigma], [v^T]] = v . w = det K (v . t)`` and, with
+        ``tau`` along ``t``, the sign is that of ``det K``.
+        """
+        import scipy.linalg
+        H = self.hess(a, sigma)
+        K = bordered_matrix(H, self.gsig(a), row)
+        if not np.isfinite(K).all():
+            return H, None, math.nan
+        lu, piv = scipy.linalg.lu_factor(K, overwrite_a=True, check_finite=False)
+        diag = np.diagonal(lu)
+        if not diag.all():
+            return H, None, math.nan
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        try:
-            t = np.linalg.solve(J, rhs)
-        except np.linalg.LinAlgError:
-            return None
-        return self.unit(t) if np.all(np.isfinite(t)) else None
+        t = scipy.linalg.lu_solve((lu, piv), rhs, check_finite=False)
+        if not np.isfinite(t).all():
+            return H, None, math.nan
+        swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+        sign = (-1.0) ** (swaps + int(np.count_nonzero(diag < 0.0)))
+        return H, self.unit(t), sign
 
-    def make_point(self, a, sigma, eta, tau, newton_iter=0, n_negative=None):
-        H = self.hess(a, sigma)
-        eigs = np.linalg.eigvalsh(H)
+    def tangent(self, a, sigma, row):
+        """Unit tangent solving ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular)."""
+        return self.frame(a, sigma, row)[1]
+
+    def make_point(self, a, sigma, eta, frame=None, newton_iter=0, n_negative=None):
+        """The point at ``(a, sigma)``; ``frame`` from :meth:`frame` (None: no tangent)."""
+        H, tau, det_sign = frame if frame is not None else (None, None, math.nan)
         if n_negative is None:
-            n_negative = int(np.sum(eigs < 0.0))
-        p = _Point(np.array(a, dtype=float), float(sigma), float(eta), tau, eigs, n_negative,
+            n_negative = _n_negative(self.hess(a, sigma) if H is None else H)
+        p = _Point(np.array(a, dtype=float), float(sigma), float(eta), tau, n_negative,
                    {k: float(f(a, sigma)) for k, f in self.funcs.items()}, newton_iter=newton_iter)
         if tau is not None:
-            p.fold = float(tau[-1])
-            J = bordered_matrix(H, self.gsig(a), tau)
-            sign, _ = np.linalg.slogdet(J)
-            p.det_sign = float(sign) if sign != 0 else math.nan
+            p.fold, p.det_sign = float(tau[-1]), det_sign
         return p
+
+    def point(self, a, sigma, eta, row, newton_iter=0):
+        """:meth:`make_point` with the tangent oriented by ``row``."""
+        return self.make_point(a, sigma, eta, self.frame(a, sigma, row), newton_iter)
 
     # ------------------------------------------------------------ location
     def secant_solve(self, p, q, theta, lo, hi):
@@ -533,7 +593,7 @@ class _Tracer:
             return None, f"the corrector left the branch (moved {jump:.2e} from the predictor)"
         # no tangent for trial points: near a branch point it is ill-conditioned, and a
         # bad Hermite slope could send the next corrector onto the crossing branch
-        return _Point(z[:n], float(z[n]), float(self.d.amplitude(z[:n])), None, np.empty(0), 0), reason
+        return _Point(z[:n], float(z[n]), float(self.d.amplitude(z[:n])), None, 0), reason
 
     def fold_test(self, p, q):
         """``d sigma / ds`` with the tangent oriented along the secant p -> q."""
@@ -725,8 +785,7 @@ class _Tracer:
                 return p, "left the eta/sigma box and the boundary point could not be solved"
             return None, None
         _, a, sigma, eta, reason = min(cands, key=lambda c: c[0])
-        tau = self.tangent(a, sigma, q.tau * self.weights)
-        return self.make_point(a, sigma, eta, tau), reason
+        return self.point(a, sigma, eta, q.tau * self.weights), reason
 
 
 # ============================================================================ driver
@@ -746,9 +805,40 @@ def _start(tr, sigma_c):
                          "there is no branch to trace in that range (widen sigma_bounds)")
     c_given = np.asarray(d.critical_vector(), float) if hasattr(d, "critical_vector") else None
 
+    if c_given is not None:          # the given vector, refined only to find sigma_c
+        (sigma_c, _, lam, ok), c = _null_pair(tr, sigma_c, c_given), c_given
+    else:
+        sigma_c, c, lam, ok = _critical_eigenvalue_zero(tr, sigma_c)
+    amp = float(tr.ell @ c)
+    if abs(amp) <= 1e-12 * np.linalg.norm(c) * np.linalg.norm(tr.ell):
+        raise ValueError("the critical vector has zero amplitude (amplitude_vector . c = 0): "
+                         "eta cannot parametrise the bifurcated branch")
+    c = c / amp
+    g0 = float(np.max(np.abs(np.asarray(d.gradient(zero, sigma_c), float))))
+    if not g0 <= tr.s.newton_tol * residual_scale(d):
+        raise ValueError(f"a = 0 is not an equilibrium at sigma_c = {sigma_c!r} "
+                         f"(max |gradient| = {g0:.3g}); trace_branch starts on the trivial branch")
+    beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
+    tr.weights = np.append(np.full(n, 1.0 / float(c @ c)), tr.s.sigma_weight)
+    p0 = tr.make_point(zero, sigma_c, 0.0, None,
+                       n_negative=_n_negative(tr.hess(zero, sigma_c), _ZERO_EIG_REL))
+    p0.fold = math.nan
+    msg = (f"branch point on the trivial branch at sigma_c = {sigma_c:.12g} "
+           f"({'refined on the discrete problem' if ok else 'NOT refined: iteration failed'}, "
+           f"critical eigenvalue {lam:.2e}); pitchfork predictor beta2 = {beta2:.6g}")
+    return p0, c, beta2, msg, ok
+
+
+def _critical_eigenvalue_zero(tr, sigma_c):
+    """Secant iteration on the Hessian eigenvalue of ``H(0, sigma)`` nearest zero.
+
+    Returns ``(sigma_c, eigenvector, eigenvalue, converged)``.
+    """
+    zero = np.zeros(tr.n)
+
     def crit_eig(s):
         lam, vec = np.linalg.eigh(tr.hess(zero, s))
-        k = int(np.argmax(np.abs(c_given @ vec))) if c_given is not None else int(np.argmin(np.abs(lam)))
+        k = int(np.argmin(np.abs(lam)))
         return lam[k], vec[:, k]
 
     s0, s1 = sigma_c, sigma_c + 1e-6 * max(1.0, abs(sigma_c))
@@ -765,26 +855,41 @@ def _start(tr, sigma_c):
             break
     sigma_c = s1 if ok and math.isfinite(s1) else sigma_c
     lam, vec = crit_eig(sigma_c)
-    c = c_given if c_given is not None else vec
-    amp = float(tr.ell @ c)
-    if abs(amp) <= 1e-12 * np.linalg.norm(c) * np.linalg.norm(tr.ell):
-        raise ValueError("the critical vector has zero amplitude (amplitude_vector . c = 0): "
-                         "eta cannot parametrise the bifurcated branch")
-    c = c / amp
-    g0 = float(np.max(np.abs(np.asarray(d.gradient(zero, sigma_c), float))))
-    if not g0 <= tr.s.newton_tol * residual_scale(d):
-        raise ValueError(f"a = 0 is not an equilibrium at sigma_c = {sigma_c!r} "
-                         f"(max |gradient| = {g0:.3g}); trace_branch starts on the trivial branch")
-    beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
-    tr.weights = np.append(np.full(n, 1.0 / float(c @ c)), tr.s.sigma_weight)
-    eigs = np.linalg.eigvalsh(tr.hess(zero, sigma_c))
-    thr = _ZERO_EIG_REL * max(1.0, float(np.max(np.abs(eigs))))
-    p0 = tr.make_point(zero, sigma_c, 0.0, None, n_negative=int(np.sum(eigs < -thr)))
-    p0.fold = math.nan
-    msg = (f"branch point on the trivial branch at sigma_c = {sigma_c:.12g} "
-           f"({'refined on the discrete problem' if ok else 'NOT refined: secant failed'}, "
-           f"critical eigenvalue {lam:.2e}); pitchfork predictor beta2 = {beta2:.6g}")
-    return p0, c, beta2, msg, ok
+    return sigma_c, vec, lam, ok
+
+
+def _null_pair(tr, sigma_c, c):
+    """Newton on ``H(0, sigma) v = 0``, ``c . v = c . c`` from ``(sigma_c, c)``.
+
+    The zero of the critical Hessian eigenvalue of the secant route, as the singular
+    point of the pencil ``H(0, sigma) = H_0 + sigma H_1`` (the energy is affine in
+    sigma, eq. (wtot)): ``H_1 v`` in the bordered Jacobian is a difference of two
+    Hessians, the residual ``H(0, sigma) v`` is evaluated exactly.  Returns
+    ``(sigma_c, v, Rayleigh quotient of v, converged)``; unconverged, the guesses.
+    """
+    zero, n = np.zeros(tr.n), tr.n
+    c = np.array(c, dtype=float)
+    H = tr.hess(zero, sigma_c)
+    H1 = tr.hess(zero, sigma_c + 1.0) - H
+    v, s, ok = c.copy(), sigma_c, False
+    J = np.empty((n + 1, n + 1))
+    J[n, :n], J[n, n] = c, 0.0
+    for _ in range(20):
+        J[:n, :n], J[:n, n] = H, H1 @ v
+        try:
+            dz = np.linalg.solve(J, np.append(H @ v, c @ v - c @ c))
+        except np.linalg.LinAlgError:
+            break
+        if not np.isfinite(dz).all():
+            break
+        v, s = v - dz[:n], s - dz[n]
+        H = tr.hess(zero, s)
+        if abs(dz[n]) <= 1e-14 * (1.0 + abs(s)):
+            ok = True
+            break
+    if not (ok and math.isfinite(s)):
+        return sigma_c, c, math.nan, False
+    return s, v, float(v @ H @ v / (v @ v)), True
 
 
 def _switch(tr, p0, c, beta2):
@@ -793,9 +898,9 @@ def _switch(tr, p0, c, beta2):
     while abs(eta) >= tr.s.ds_min:
         res = tr.newton(eta * c, p0.sigma + 0.5 * beta2 * eta ** 2, eta)
         if res.converged:
-            tau = tr.tangent(res.a, res.sigma, np.append(tr.direction * tr.ell, 0.0))
-            if tau is not None:
-                return tr.make_point(res.a, res.sigma, eta, tau, res.iterations), None
+            frame = tr.frame(res.a, res.sigma, np.append(tr.direction * tr.ell, 0.0))
+            if frame[1] is not None:
+                return tr.make_point(res.a, res.sigma, eta, frame, res.iterations), None
             last = "singular tangent system"
         else:
             last = res.reason
@@ -809,15 +914,17 @@ def _correct(tr, p, prev, ds):
     t = tr.unit(p.z - prev.z) if s.predictor == "secant" and prev is not None else p.tau
     row, z0 = t * tr.weights, p.z
     z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
-                                          tol=s.newton_tol, max_iter=s.newton_max_iter, polish=True)
+                                          tol=s.newton_tol, max_iter=s.newton_max_iter,
+                                          policy=_CORRECTOR, solver=LU)
     if z is None:
         return None, reason
-    tau = tr.tangent(z[:n], z[n], p.tau * tr.weights)
+    frame = tr.frame(z[:n], z[n], p.tau * tr.weights)
+    tau = frame[1]
     if tau is None:
         return None, "singular tangent"
     if tr.dot(tau, p.tau) < math.cos(s.max_tangent_angle):
         return None, "tangent turned by more than max_tangent_angle"
-    return tr.make_point(z[:n], z[n], tr.d.amplitude(z[:n]), tau, it), reason
+    return tr.make_point(z[:n], z[n], tr.d.amplitude(z[:n]), frame, it), reason
 
 
 def _step(tr, p, prev, ds):
@@ -931,8 +1038,7 @@ def _stop_event(tr, n_before, stop_at):
         if ev.kind in stop_at and ev.a is not None and np.isfinite(ev.eta):
             last = tr.points.pop()
             del tr.events[i + 1:]            # events past the stop point are not on the branch
-            tau = tr.tangent(ev.a, ev.sigma, last.tau * tr.weights)
-            tr.points.append(tr.make_point(ev.a, ev.sigma, ev.eta, tau))
+            tr.points.append(tr.point(ev.a, ev.sigma, ev.eta, last.tau * tr.weights))
             return (f"stopped at the {ev.kind!r} event (stop_at) at eta = {ev.eta:.12g}, "
                     f"sigma = {ev.sigma:.12g}")
     return None

@@ -100,6 +100,14 @@ LARGE_N_MODES = 512
 MEMORY_LIMIT = None
 
 
+#: Passes and abscissae of the orbit-minimum search of :meth:`GalerkinRod._orbit_min` (the
+#: bracket shrinks 32-fold a pass, to a spacing of h / 32768).  Measured against Brent's
+#: method to ``xatol = 1e-12`` on the canonical branch (eta = 0.05, 0.1, 0.117, the Legendre
+#: margin): within 3e-16 (17 abscissae: 3 passes err by up to 2.3e-12, 5 by 4e-16); 200 us
+#: against 300 us for the scalar Brent search with ``xatol = 1e-9`` it replaces.
+_ORBIT_PASSES, _ORBIT_POINTS = 3, 65
+
+
 class LargeProblemWarning(UserWarning):
     """A :class:`GalerkinRod` so large that building it and tracing its branch take long."""
 
@@ -900,50 +908,49 @@ class GalerkinRod:
 
     # -- events, equilibria and the branch ----------------------------------------------
     def _grid_fields(self, a):
-        """``fields(a)`` on the quadrature grid, cached for the last state."""
+        """``fields(a)`` on the quadrature grid, cached for the last state (the basis
+        matrices of the quadrature operators: no Vandermonde matrix is formed per call)."""
         a = self._check_a(a)
         key = a.tobytes()
         if self._last_fields is None or self._last_fields[0] != key:
-            self._last_fields = (key, self.fields(a))
+            ops, n = self._ops, self.basis.dim
+            ax, at = a[:n], a[n:]
+            self._last_fields = (key, RodFields(self.basis.quadrature()[0], self.mu0 + ops.V @ ax,
+                                                ops.D @ ax, ops.V @ at, ops.D @ at))
         return self._last_fields[1]
 
     def _orbit_min(self, a, fn):
         """Minimum over x in [0, 1] of ``fn(mu, mu', theta')`` for the state ``a``.
 
-        Grid minimum on the quadrature grid, refined by Brent's method on the
-        trigonometric interpolant (the modal fields are exact there) in the
-        two neighbouring cells.  At a minimum the value is insensitive to the
-        abscissa (error ~ f'' dx^2 / 2), so ``xatol = 1e-9`` reaches rounding.
+        Grid minimum on the quadrature grid, refined on the trigonometric
+        interpolant (the modal fields are exact there) in the two neighbouring
+        cells by the vectorised search of the orbit minima
+        (:func:`galerkin_rod.first_integrals._local_minimum`: :data:`_ORBIT_PASSES`
+        passes of :data:`_ORBIT_POINTS` abscissae and a parabola through the last three).
         """
+        from .first_integrals import _local_minimum
         f = self._grid_fields(a)
         vals = fn(f.mu, f.mu_x, f.theta_x)
         j = int(np.argmin(vals))
-        h = 1.0 / vals.size
-
-        g = self._point_fields_fn(a, fn)
-
-        from scipy.optimize import minimize_scalar
-        res = minimize_scalar(g, bounds=(f.x[j] - h, f.x[j] + h), method="bounded",
-                              options={"xatol": 1e-9})
-        return float(min(res.fun, vals[j]))
+        return float(_local_minimum(self._point_fields_fn(a, fn), f.x[j], 1.0 / vals.size,
+                                    float(vals[j]), passes=_ORBIT_PASSES,
+                                    points=_ORBIT_POINTS))
 
     def _point_fields_fn(self, a, fn):
-        """``x -> fn(mu(x), mu'(x), theta'(x))`` for one point (the orbit-minimum refinement).
-
-        Direct trigonometric sums, cheaper than :meth:`fields` for a single x.
-        """
+        """``x -> fn(mu(x), mu'(x), theta'(x))`` at an array of abscissae (the orbit-minimum
+        refinement): direct trigonometric sums, cheaper than :meth:`fields` for a few x."""
         a = self._check_a(a)
         n, N, om = self.basis.dim, self.n_modes, self.basis.omega
         xs, xc, ts, tc = a[:N], a[N:n], a[n:n + N], a[n + N:]
-        oxs, oxc, ots, otc = om * xs, om * xc, om * ts, om * tc
+        cx, ct = np.concatenate([om * xc, om * xs]), np.concatenate([om * tc, om * ts])
         mu0 = self.mu0
 
         def g(x):
-            s, c = np.sin(om * x), np.cos(om * x)
+            arg = np.multiply.outer(np.asarray(x, dtype=float), om)
+            s, c = np.sin(arg), np.cos(arg)
+            sc = np.concatenate([s, c], axis=-1)
             mu = mu0 + s @ xs + (1.0 - c) @ xc
-            p = c @ oxs + s @ oxc
-            q = c @ ots + s @ otc
-            return float(fn(np.array([mu]), np.array([p]), np.array([q]))[0])
+            return fn(mu, sc @ cx, sc @ ct)
 
         return g
 
