@@ -462,6 +462,15 @@ def _n_negative(H, rel=0.0):
     return neg
 
 
+def _inverse_quadratic(points):
+    """Zero of the quadratic ``t(f)`` through three ``(t, f)`` (NaN if two ``f`` coincide)."""
+    (t0, f0), (t1, f1), (t2, f2) = points
+    if f0 == f1 or f1 == f2 or f0 == f2:
+        return math.nan
+    return (t0 * f1 * f2 / ((f0 - f1) * (f0 - f2)) + t1 * f0 * f2 / ((f1 - f0) * (f1 - f2))
+            + t2 * f0 * f1 / ((f2 - f0) * (f2 - f1)))
+
+
 def _flips(f, g):
     """Sign change between two finite test values (a zero at the end counts)."""
     return bool(np.isfinite(f) and np.isfinite(g) and f != 0.0 and (g == 0.0 or np.sign(f) != np.sign(g)))
@@ -624,12 +633,18 @@ class _Tracer:
             return float(sign * sign0 * math.exp(min(val - ref, 700.0)))
         return test
 
-    def locate(self, test, p, q):
+    def locate(self, test, p, q, smooth=False):
         """Zero of ``test(a, sigma)`` on the step p -> q (Illinois in the secant parameter).
 
         Each trial point is re-solved by :meth:`secant_solve`; the iteration
         stops when the bracketing solutions differ by ``<= event_tol`` both in
-        eta and in the metric ``M``.
+        eta and in the metric ``M``.  ``smooth``: a test function that is smooth
+        along the branch (the user kinds, a sigma bound; not the tests of
+        singular points, whose re-solves are ill-conditioned): each trial is the
+        inverse quadratic interpolant through the last three values when it lies
+        in the bracket (order 1.8 instead of Illinois' 1.4: about 4 re-solves
+        instead of 5 to 8 on the canonical branch), and bisection only after
+        three trials that did not halve the bracket.
         """
         tol, side = self.s.event_tol, 0
         lo, hi = (0.0, p), (1.0, q)
@@ -644,6 +659,7 @@ class _Tracer:
                             math.nan)
         length = math.sqrt(self.dot(q.z - p.z, q.z - p.z))
         widths, message = [1.0], f"not located to {tol:g} in {self.s.event_max_iter} iterations"
+        recent, lag = [(0.0, flo), (1.0, fhi)], 3 if smooth else 2
         for _ in range(self.s.event_max_iter):
             dz = hi[1].z - lo[1].z
             if abs(hi[1].eta - lo[1].eta) <= tol and math.sqrt(self.dot(dz, dz)) <= tol:
@@ -654,10 +670,13 @@ class _Tracer:
                 message = (f"stalled: the bracketing solutions still differ by "
                            f"{math.sqrt(self.dot(dz, dz)):.1e} (ill-conditioned, e.g. at a branch point)")
                 break
-            if len(widths) >= 3 and width > 0.5 * widths[-3]:
-                t = 0.5 * (lo[0] + hi[0])              # Illinois too slow: bisect
+            if len(widths) > lag and width > 0.5 * widths[-1 - lag]:
+                t = 0.5 * (lo[0] + hi[0])              # too slow: bisect
             else:
                 t = (lo[0] * fhi - hi[0] * flo) / (fhi - flo)
+                if smooth and len(recent) >= 3:
+                    iqi = _inverse_quadratic(recent[-3:])
+                    t = iqi if lo[0] < iqi < hi[0] else t
             margin = min(0.5 * tol / length, 0.25 * width)
             t = min(max(t, lo[0] + margin), hi[0] - margin)
             m, reason = self.secant_solve(p, q, t, lo, hi)
@@ -671,6 +690,7 @@ class _Tracer:
             if not np.isfinite(fm):
                 message = "not located: non-finite test function on the step"
                 break
+            recent.append((t, fm))
             if np.sign(fm) == np.sign(flo):
                 lo, flo = (t, m), fm
                 fhi = 0.5 * fhi if side == -1 else fhi
@@ -707,7 +727,8 @@ class _Tracer:
         index, found = len(self.points) - 1, []
         for kind, f in self.funcs.items():
             if _flips(p.values[kind], q.values[kind]):
-                found.append((kind, self.locate(f, p, q), f"test function {kind!r} changes sign"))
+                found.append((kind, self.locate(f, p, q, smooth=True),
+                              f"test function {kind!r} changes sign"))
         fold, det = _flips(p.fold, q.fold), _flips(p.det_sign, q.det_sign)
         dn, k = q.n_negative - p.n_negative, min(p.n_negative, q.n_negative)
         stab = None
@@ -776,7 +797,7 @@ class _Tracer:
                               f"reached |eta| = eta_max = {s.eta_max:g}"))
         for bound in s.sigma_bounds:
             if math.isfinite(bound) and (p.sigma - bound) * (q.sigma - bound) <= 0 and q.sigma != p.sigma:
-                loc = self.locate(lambda a, sg, b=bound: sg - b, p, q)
+                loc = self.locate(lambda a, sg, b=bound: sg - b, p, q, smooth=True)
                 if loc.a is not None:
                     cands.append((loc.theta, loc.a, loc.sigma, loc.eta,
                                   f"sigma reached the bound {bound:g} of sigma_bounds"))
