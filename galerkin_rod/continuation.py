@@ -125,6 +125,8 @@ _JUMP_FLOOR = 1e-6
 #: size, are unchanged).  The re-solves of an event location keep fresh Jacobians: near a
 #: branch point chord polishing stalls earlier and moves the located point by ~1e-8.
 _CORRECTOR = Policy(polish_steps=POLISHED.polish_steps, polish_chord=True)
+#: :data:`_CORRECTOR` without damping (``ContinuationSettings.damping = False``).
+_UNDAMPED = dataclasses.replace(_CORRECTOR, max_halvings=0, accept_stalled=False)
 
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
@@ -179,6 +181,16 @@ class ContinuationSettings:
         two eigenvalue crossings, ...) is bisected until they are separated
         or closer than this (then reported as one branch point),
         ``>= ds_min``.
+    damping : bool
+        The corrector halves a Newton step that does not decrease the
+        residual (up to 5 times, then takes the longest evaluable one) and
+        may take all ``newton_max_iter`` steps to fail.  ``False``: such a
+        step ends the corrector at once and the continuation step is retried
+        shorter (as in AUTO-07p): a predictor that overshoots costs one
+        Newton step instead of up to ``newton_max_iter``.  Accepted points
+        that needed no damping are the same either way; where one did (past
+        the loss of ellipticity, where the discrete branch twists), the
+        undamped trace takes shorter steps there.
 
     Raises
     ------
@@ -203,6 +215,7 @@ class ContinuationSettings:
     sigma_weight: float = 1.0
     predictor: str = "tangent"
     ds_resolve: float = 1e-6
+    damping: bool = True
 
     def __post_init__(self):
         pos = dict(lo=0.0, lo_open=True)
@@ -232,6 +245,9 @@ class ContinuationSettings:
         self._set("sigma_bounds", self._checked_bounds())
         if self.predictor not in ("tangent", "secant"):
             raise ValueError(f"predictor = {self.predictor!r} is not one of 'tangent', 'secant'")
+        if not isinstance(self.damping, (bool, np.bool_)):
+            raise ValueError(f"damping = {self.damping!r} must be True or False")
+        self._set("damping", bool(self.damping))
 
     def _set(self, name, value):
         object.__setattr__(self, name, value)
@@ -936,7 +952,8 @@ def _correct(tr, p, prev, ds):
     row, z0 = t * tr.weights, p.z
     z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
                                           tol=s.newton_tol, max_iter=s.newton_max_iter,
-                                          policy=_CORRECTOR, solver=LU)
+                                          policy=_CORRECTOR if s.damping else _UNDAMPED,
+                                          solver=LU)
     if z is None:
         return None, reason
     frame = tr.frame(z[:n], z[n], p.tau * tr.weights)
