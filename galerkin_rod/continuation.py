@@ -106,7 +106,7 @@ import numpy as np
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
-from .newton import (DENSE, LU, POLISHED, NewtonResult, Policy, amplitude_vector, batch_targets, bordered_matrix,
+from .newton import (DENSE, LU, POLISHED, NewtonResult, amplitude_vector, batch_targets, bordered_matrix,
                      bordered_newton, bordered_newton_batch, equilibrium_result, newton,
                      residual_scale)
 from .params import check_scalar
@@ -120,13 +120,11 @@ __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_
 #: moves by more than the (tiny) bracket.
 _JUMP_FLOOR = 1e-6
 
-#: The pseudo-arclength corrector: :data:`~galerkin_rod.newton.POLISHED` whose polish steps
-#: reuse the Jacobian of the last Newton step (the Newton steps, whose count sets the step
-#: size, are unchanged).  The re-solves of an event location keep fresh Jacobians: near a
-#: branch point chord polishing stalls earlier and moves the located point by ~1e-8.
-_CORRECTOR = Policy(polish_steps=POLISHED.polish_steps, polish_chord=True)
-#: :data:`_CORRECTOR` without damping (``ContinuationSettings.damping = False``).
-_UNDAMPED = dataclasses.replace(_CORRECTOR, max_halvings=0, accept_stalled=False)
+#: The pseudo-arclength corrector without damping (``ContinuationSettings.damping = False``):
+#: :data:`~galerkin_rod.newton.POLISHED` that fails at the first step not decreasing the
+#: residual.  (Polishing with the last Newton Jacobian instead of fresh ones, a chord, stalls
+#: earlier near branch points and moves the points and events there by up to ~1e-8.)
+_UNDAMPED = dataclasses.replace(POLISHED, max_halvings=0, accept_stalled=False)
 
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
@@ -952,8 +950,7 @@ def _correct(tr, p, prev, ds):
     row, z0 = t * tr.weights, p.z
     z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
                                           tol=s.newton_tol, max_iter=s.newton_max_iter,
-                                          policy=_CORRECTOR if s.damping else _UNDAMPED,
-                                          solver=LU)
+                                          policy=POLISHED if s.damping else _UNDAMPED)
     if z is None:
         return None, reason
     frame = tr.frame(z[:n], z[n], p.tau * tr.weights)

@@ -33,8 +33,9 @@ The iteration (one text for every caller)
   each step at least halves the residual, and refreshed after a slower or a
   rejected step;
 * damping: a step that does not decrease ``max |F|`` (or whose residual
-  cannot be evaluated) is halved, up to 5 times (``Policy.max_halvings``); a stalled target either
-  takes the longest evaluable step (``accept_stalled``) or fails;
+  cannot be evaluated) is halved, up to 5 times (``Policy.max_halvings``); a
+  stalled target either takes the longest evaluable step (``accept_stalled``)
+  or fails;
 * polish: after reaching ``tol`` up to ``polish_steps`` extra steps, kept
   while each does not increase the residual and continued while it halves it
   (near a branch point Newton converges linearly; driving the residual to
@@ -135,9 +136,6 @@ class Policy:
     max_halvings : how often a rejected step with a fresh Jacobian is halved; 0 ends the
         target at the first such step (a continuation corrector: a predictor that Newton
         does not improve at once is rejected and the step retried shorter).
-    polish_chord : the polish steps reuse the Jacobian of the step that reached tol (while
-        they halve the residual), also without ``chord``: the Newton steps, and so their
-        count, are unchanged.
     """
 
     chord: bool = False
@@ -145,7 +143,6 @@ class Policy:
     settled: float = 0.0
     accept_stalled: bool = True
     max_halvings: int = MAX_HALVINGS
-    polish_chord: bool = False
 
 
 #: One target, a fresh Jacobian every step (the tracer, :func:`newton_equilibrium`).
@@ -448,7 +445,7 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 ok = False
             if ok:
                 halved = new < 0.5 * old
-                keep = halved and (policy.chord or (policy.polish_chord and new <= tol))
+                keep = policy.chord and halved
                 if keep and solver.updates:
                     g.jac = solver.update(g.jac, trial[k] - Z[t], rt - R[t])
                 Z[t], R[t], res[t] = trial[k], rt, new
