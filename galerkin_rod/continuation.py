@@ -126,6 +126,12 @@ _JUMP_FLOOR = 1e-6
 #: earlier near branch points and moves the points and events there by up to ~1e-8.)
 _UNDAMPED = dataclasses.replace(POLISHED, max_halvings=0, accept_stalled=False)
 
+#: The re-solves of a smooth event location (:meth:`_Tracer.locate`): chord steps from the
+#: LU factors of the first Jacobian, damped, polished to roundoff (the tests of singular
+#: points keep :data:`~galerkin_rod.newton.POLISHED`: there chord polishing stalls earlier and
+#: moves the located branch point by up to ~1e-8).
+_RESOLVE = dataclasses.replace(POLISHED, chord=True)
+
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
 _ZERO_EIG_REL = 1e-8
@@ -579,15 +585,15 @@ class _Tracer:
         return self.make_point(a, sigma, eta, self.frame(a, sigma, row), newton_iter)
 
     # ------------------------------------------------------------ location
-    def secant_solve(self, p, q, theta, lo, hi):
+    def secant_solve(self, p, q, theta, lo, hi, policy=POLISHED):
         """:meth:`_secant_solve`, retried from the nearer bracket solution on failure."""
-        m, reason = self._secant_solve(p, q, theta, lo, hi)
+        m, reason = self._secant_solve(p, q, theta, lo, hi, policy)
         if m is None:
             near = lo if theta - lo[0] <= hi[0] - theta else hi
-            m, reason = self._secant_solve(p, q, theta, near, near)
+            m, reason = self._secant_solve(p, q, theta, near, near, policy)
         return m, reason
 
-    def _secant_solve(self, p, q, theta, lo, hi):
+    def _secant_solve(self, p, q, theta, lo, hi, policy=POLISHED):
         """Equilibrium on the step p -> q at secant parameter ``theta`` in [0, 1].
 
         Solves ``gradient = 0`` with ``<z - z_p, t>_M = theta L`` where ``t`` is
@@ -608,7 +614,7 @@ class _Tracer:
         guess = _hermite(theta, lo, hi, lambda t: length * t / float(row @ t))
         z, _, reason, _, _ = bordered_newton(self.d, guess, row, lambda z: row @ (z - z0) - theta * length,
                                              tol=self.s.newton_tol, max_iter=2 * self.s.newton_max_iter,
-                                             polish=True)
+                                             policy=policy, solver=LU if policy.chord else DENSE)
         if z is None:
             return None, reason
         jump = math.sqrt(self.dot(z - guess, z - guess))
@@ -647,7 +653,7 @@ class _Tracer:
             return float(sign * sign0 * math.exp(min(val - ref, 700.0)))
         return test
 
-    def locate(self, test, p, q, smooth=False):
+    def locate(self, test, p, q, smooth=False, ends=None):
         """Zero of ``test(a, sigma)`` on the step p -> q (Illinois in the secant parameter).
 
         Each trial point is re-solved by :meth:`secant_solve`; the iteration
@@ -658,11 +664,12 @@ class _Tracer:
         inverse quadratic interpolant through the last three values when it lies
         in the bracket (order 1.8 instead of Illinois' 1.4: about 4 re-solves
         instead of 5 to 8 on the canonical branch), and bisection only after
-        three trials that did not halve the bracket.
+        three trials that did not halve the bracket.  ``ends``: the test values
+        at p and q when known (those of the user kinds are stored on the points).
         """
         tol, side = self.s.event_tol, 0
         lo, hi = (0.0, p), (1.0, q)
-        flo, fhi = test(p.a, p.sigma), test(q.a, q.sigma)
+        flo, fhi = ends if ends is not None else (test(p.a, p.sigma), test(q.a, q.sigma))
         if flo == 0.0 or fhi == 0.0:
             at = p if flo == 0.0 else q
             return _Located(at.eta, at.sigma, at.a, (at.eta, at.eta), True,
@@ -693,7 +700,7 @@ class _Tracer:
                     t = iqi if lo[0] < iqi < hi[0] else t
             margin = min(0.5 * tol / length, 0.25 * width)
             t = min(max(t, lo[0] + margin), hi[0] - margin)
-            m, reason = self.secant_solve(p, q, t, lo, hi)
+            m, reason = self.secant_solve(p, q, t, lo, hi, _RESOLVE if smooth else POLISHED)
             if m is None:
                 message = f"not located: Newton failed on the step ({reason})"
                 break
@@ -741,7 +748,7 @@ class _Tracer:
         index, found = len(self.points) - 1, []
         for kind, f in self.funcs.items():
             if _flips(p.values[kind], q.values[kind]):
-                found.append((kind, self.locate(f, p, q, smooth=True),
+                found.append((kind, self.locate(f, p, q, True, (p.values[kind], q.values[kind])),
                               f"test function {kind!r} changes sign"))
         fold, det = _flips(p.fold, q.fold), _flips(p.det_sign, q.det_sign)
         dn, k = q.n_negative - p.n_negative, min(p.n_negative, q.n_negative)
