@@ -120,11 +120,13 @@ __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_
 #: moves by more than the (tiny) bracket.
 _JUMP_FLOOR = 1e-6
 
-#: The pseudo-arclength corrector without damping (``ContinuationSettings.damping = False``):
-#: :data:`~galerkin_rod.newton.POLISHED` that fails at the first step not decreasing the
-#: residual.  (Polishing with the last Newton Jacobian instead of fresh ones, a chord, stalls
-#: earlier near branch points and moves the points and events there by up to ~1e-8.)
-_UNDAMPED = dataclasses.replace(POLISHED, max_halvings=0, accept_stalled=False)
+#: The pseudo-arclength corrector without damping (``ContinuationSettings.damping = False``,
+#: the trace to the first loss of ellipticity): :data:`~galerkin_rod.newton.POLISHED` that
+#: fails at the first step not decreasing the residual and polishes with the Jacobian of the
+#: last Newton step.  (The damped corrector keeps fresh Jacobians: near branch points, which
+#: a trace past the loss of ellipticity meets, chord polishing stalls earlier and moves the
+#: points and events there by up to ~1e-8.)
+_UNDAMPED = dataclasses.replace(POLISHED, max_halvings=0, accept_stalled=False, polish_chord=True)
 
 #: The re-solves of a smooth event location (:meth:`_Tracer.locate`): chord steps from the
 #: LU factors of the first Jacobian, damped, polished to roundoff (the tests of singular
@@ -957,7 +959,8 @@ def _correct(tr, p, prev, ds):
     row, z0 = t * tr.weights, p.z
     z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
                                           tol=s.newton_tol, max_iter=s.newton_max_iter,
-                                          policy=POLISHED if s.damping else _UNDAMPED)
+                                          policy=POLISHED if s.damping else _UNDAMPED,
+                                          solver=DENSE if s.damping else LU)
     if z is None:
         return None, reason
     frame = tr.frame(z[:n], z[n], p.tau * tr.weights)

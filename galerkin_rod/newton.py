@@ -136,6 +136,9 @@ class Policy:
     max_halvings : how often a rejected step with a fresh Jacobian is halved; 0 ends the
         target at the first such step (a continuation corrector: a predictor that Newton
         does not improve at once is rejected and the step retried shorter).
+    polish_chord : the polish steps reuse the Jacobian of the step that reached tol (while
+        they halve the residual) also without ``chord``; the Newton steps and their count
+        are those of the fresh-Jacobian iteration.
     """
 
     chord: bool = False
@@ -143,6 +146,7 @@ class Policy:
     settled: float = 0.0
     accept_stalled: bool = True
     max_halvings: int = MAX_HALVINGS
+    polish_chord: bool = False
 
 
 #: One target, a fresh Jacobian every step (the tracer, :func:`newton_equilibrium`).
@@ -445,7 +449,7 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 ok = False
             if ok:
                 halved = new < 0.5 * old
-                keep = policy.chord and halved
+                keep = halved and (policy.chord or (policy.polish_chord and new <= tol))
                 if keep and solver.updates:
                     g.jac = solver.update(g.jac, trial[k] - Z[t], rt - R[t])
                 Z[t], R[t], res[t] = trial[k], rt, new
