@@ -110,6 +110,7 @@ from .newton import (DENSE, LU, POLISHED, NewtonResult, amplitude_vector, batch_
                      bordered_newton, bordered_newton_batch, equilibrium_result, newton,
                      residual_scale)
 from .params import check_scalar
+from .problem import SeriesDiscretization
 
 __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_branch"]
 
@@ -493,6 +494,14 @@ def _inverse_quadratic(points):
             + t2 * f0 * f1 / ((f2 - f0) * (f2 - f1)))
 
 
+def _polyval(coef, x):
+    """``sum_k coef[k] x^k`` (Horner)."""
+    out = 0.0
+    for c in coef[::-1]:
+        out = out * x + c
+    return out
+
+
 def _flips(f, g):
     """Sign change between two finite test values (a zero at the end counts)."""
     return bool(np.isfinite(f) and np.isfinite(g) and f != 0.0 and (g == 0.0 or np.sign(f) != np.sign(g)))
@@ -516,6 +525,7 @@ class _Tracer:
         self.points, self.events = [], []
         self.weights = None   # metric weights, shape (n+1,), set at the start
         self.monitor = None   # callable(a, values) -> reason or None (trace_branch)
+        self.series, self.reach = None, 0.0   # BranchSeries predictor and its reach in |eta|
 
     # ---------------------------------------------------------------- metric
     def dot(self, x, y):
@@ -570,6 +580,35 @@ class _Tracer:
     def tangent(self, a, sigma, row):
         """Unit tangent solving ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular)."""
         return self.frame(a, sigma, row)[1]
+
+    def predict(self, p, t, ds):
+        """Predictor of the corrector on the hyperplane ``<z - z_p, t>_M = ds``.
+
+        The branch series (:class:`galerkin_rod.series.BranchSeries`) where it
+        meets the hyperplane, while that lies within its reach (``|eta| <=``
+        ``validity(REACH_DELTA)``) and no accepted point has left the reach (a
+        return to it, past a fold, is on another sheet): ``row . z(eta)`` is a
+        polynomial in eta, whose root Newton finds from the tangent predictor's
+        eta.  Otherwise, or if that fails, the tangent predictor ``z_p + ds t``.
+        """
+        z = p.z + ds * t
+        ser, n = self.series, self.n
+        eta = float(self.ell @ z[:n])
+        if ser is None or not abs(eta) <= self.reach:
+            return z
+        row = t * self.weights
+        coef = ser.a_coefficients @ row[:n]
+        coef[:ser.sigma_coefficients.size] += row[n] * ser.sigma_coefficients
+        coef[0] -= float(row @ p.z) + ds
+        dcoef = coef[1:] * np.arange(1, coef.size)
+        for _ in range(20):
+            step = _polyval(coef, eta) / _polyval(dcoef, eta)
+            eta -= step
+            if not abs(step) > 1e-15 * max(1.0, abs(eta)):
+                break
+        if not abs(eta) <= self.reach:      # NaN, or the root beyond the reach
+            return z
+        return np.append(ser.a(eta), ser.sigma(eta))
 
     def make_point(self, a, sigma, eta, frame=None, newton_iter=0, n_negative=None):
         """The point at ``(a, sigma)``; ``frame`` from :meth:`frame` (None: no tangent)."""
@@ -805,6 +844,8 @@ class _Tracer:
         if self.points:
             self.detect(self.points[-1], p)
         self.points.append(p)
+        if self.series is not None and not abs(p.eta) <= self.reach:
+            self.series = None      # off its sheet for good: a return to |eta| <= reach is another
         if self.progress is not None:
             self.progress(len(self.points) - 1, p.eta, p.sigma)
 
@@ -862,14 +903,21 @@ def _start(tr, sigma_c):
     if not g0 <= tr.s.newton_tol * residual_scale(d):
         raise ValueError(f"a = 0 is not an equilibrium at sigma_c = {sigma_c!r} "
                          f"(max |gradient| = {g0:.3g}); trace_branch starts on the trivial branch")
-    beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
+    if ok and isinstance(d, SeriesDiscretization):   # predictor and beta2 (eq. (bpp))
+        from .series import REACH_DELTA, branch_series
+        tr.series = branch_series(d)
+        tr.reach, beta2 = tr.series.validity(REACH_DELTA), tr.series.beta2
+        predictor = f"series predictor to |eta| = {tr.reach:.3g}, beta2 = {beta2:.6g}"
+    else:
+        beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
+        predictor = f"pitchfork predictor beta2 = {beta2:.6g}"
     tr.weights = np.append(np.full(n, 1.0 / float(c @ c)), tr.s.sigma_weight)
     p0 = tr.make_point(zero, sigma_c, 0.0, None,
                        n_negative=_n_negative(tr.hess(zero, sigma_c), _ZERO_EIG_REL))
     p0.fold = math.nan
     msg = (f"branch point on the trivial branch at sigma_c = {sigma_c:.12g} "
            f"({'refined on the discrete problem' if ok else 'NOT refined: iteration failed'}, "
-           f"critical eigenvalue {lam:.2e}); pitchfork predictor beta2 = {beta2:.6g}")
+           f"critical eigenvalue {lam:.2e}); {predictor}")
     return p0, c, beta2, msg, ok
 
 
@@ -940,7 +988,10 @@ def _switch(tr, p0, c, beta2):
     """First point off the trivial branch at eta = +-ds0 (halved on failure)."""
     eta, last = tr.direction * tr.s.ds0, None
     while abs(eta) >= tr.s.ds_min:
-        res = tr.newton(eta * c, p0.sigma + 0.5 * beta2 * eta ** 2, eta)
+        if tr.series is not None and abs(eta) <= tr.reach:
+            res = tr.newton(tr.series.a(eta), tr.series.sigma(eta), eta)
+        else:
+            res = tr.newton(eta * c, p0.sigma + 0.5 * beta2 * eta ** 2, eta)
         if res.converged:
             frame = tr.frame(res.a, res.sigma, np.append(tr.direction * tr.ell, 0.0))
             if frame[1] is not None:
@@ -957,7 +1008,7 @@ def _correct(tr, p, prev, ds):
     s, n = tr.s, tr.n
     t = tr.unit(p.z - prev.z) if s.predictor == "secant" and prev is not None else p.tau
     row, z0 = t * tr.weights, p.z
-    z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
+    z, _, reason, it, _ = bordered_newton(tr.d, tr.predict(p, t, ds), row, lambda z: row @ (z - z0) - ds,
                                           tol=s.newton_tol, max_iter=s.newton_max_iter,
                                           policy=POLISHED if s.damping else _UNDAMPED,
                                           solver=DENSE if s.damping else LU)
