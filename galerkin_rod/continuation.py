@@ -130,10 +130,11 @@ _JUMP_FLOOR = 1e-6
 _UNDAMPED = dataclasses.replace(POLISHED, max_halvings=0, accept_stalled=False, polish_chord=True)
 
 #: The re-solves of a smooth event location (:meth:`_Tracer.locate`): chord steps from the
-#: LU factors of the first Jacobian, damped, polished to roundoff (the tests of singular
-#: points keep :data:`~galerkin_rod.newton.POLISHED`: there chord polishing stalls earlier and
-#: moves the located branch point by up to ~1e-8).
-_RESOLVE = dataclasses.replace(POLISHED, chord=True)
+#: LU factors of the first Jacobian, damped, polished to roundoff, not at all from a predictor
+#: already there (``1e-5 newton_tol``; the trial points close in on each other).  The tests
+#: of singular points keep :data:`~galerkin_rod.newton.POLISHED`: there chord polishing
+#: stalls earlier and moves the located branch point by up to ~1e-8.
+_RESOLVE = dataclasses.replace(POLISHED, chord=True, settled=1e-5)
 
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
