@@ -121,13 +121,14 @@ __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_
 #: moves by more than the (tiny) bracket.
 _JUMP_FLOOR = 1e-6
 
-#: The pseudo-arclength corrector without damping (``ContinuationSettings.damping = False``,
-#: the trace to the first loss of ellipticity): :data:`~galerkin_rod.newton.POLISHED` that
-#: fails at the first step not decreasing the residual and polishes with the Jacobian of the
-#: last Newton step.  (The damped corrector keeps fresh Jacobians: near branch points, which
-#: a trace past the loss of ellipticity meets, chord polishing stalls earlier and moves the
-#: points and events there by up to ~1e-8.)
-_UNDAMPED = dataclasses.replace(POLISHED, max_halvings=0, accept_stalled=False, polish_chord=True)
+#: The pseudo-arclength corrector of ``ContinuationSettings(fail_fast=True)`` (the trace to
+#: the first loss of ellipticity): :data:`~galerkin_rod.newton.POLISHED` that fails at a Newton
+#: step not decreasing a residual above ``1e3 tol`` and at a stall, and polishes with the
+#: Jacobian of the last Newton step.  (:data:`~galerkin_rod.newton.POLISHED` itself keeps
+#: fresh Jacobians: near branch points, which a trace past the loss of ellipticity meets,
+#: chord polishing stalls earlier and moves the points and events there by up to ~1e-8.)
+_FAIL_FAST = dataclasses.replace(POLISHED, accept_stalled=False, polish_chord=True,
+                                 damp_within=1e3)
 
 #: The re-solves of a smooth event location (:meth:`_Tracer.locate`): chord steps from the
 #: LU factors of the first Jacobian, damped, polished to roundoff, not at all from a predictor
@@ -189,16 +190,18 @@ class ContinuationSettings:
         two eigenvalue crossings, ...) is bisected until they are separated
         or closer than this (then reported as one branch point),
         ``>= ds_min``.
-    damping : bool
-        The corrector halves a Newton step that does not decrease the
-        residual (up to 5 times, then takes the longest evaluable one) and
-        may take all ``newton_max_iter`` steps to fail.  ``False``: such a
-        step ends the corrector at once and the continuation step is retried
-        shorter (as in AUTO-07p): a predictor that overshoots costs one
-        Newton step instead of up to ``newton_max_iter``.  Accepted points
-        that needed no damping are the same either way; where one did (past
-        the loss of ellipticity, where the discrete branch twists), the
-        undamped trace takes shorter steps there.
+    fail_fast : bool
+        ``False``: the corrector halves a Newton step that does not decrease
+        the residual (up to 5 times, then takes the longest evaluable step)
+        and may take all ``newton_max_iter`` steps to fail.  ``True``: a step
+        that does not decrease a residual above ``1e3 newton_tol`` (the
+        predictor is outside Newton's basin), or still does not after 5
+        halvings, ends the corrector at once and the continuation step is
+        retried shorter (as in AUTO-07p), so that an overshooting predictor
+        costs one Newton step.  Accepted points reached without damping are
+        the same either way; where damping was needed (past the loss of
+        ellipticity, where the discrete branch twists), the trace takes
+        shorter steps there.
 
     Raises
     ------
@@ -223,7 +226,7 @@ class ContinuationSettings:
     sigma_weight: float = 1.0
     predictor: str = "tangent"
     ds_resolve: float = 1e-6
-    damping: bool = True
+    fail_fast: bool = False
 
     def __post_init__(self):
         pos = dict(lo=0.0, lo_open=True)
@@ -253,9 +256,9 @@ class ContinuationSettings:
         self._set("sigma_bounds", self._checked_bounds())
         if self.predictor not in ("tangent", "secant"):
             raise ValueError(f"predictor = {self.predictor!r} is not one of 'tangent', 'secant'")
-        if not isinstance(self.damping, (bool, np.bool_)):
-            raise ValueError(f"damping = {self.damping!r} must be True or False")
-        self._set("damping", bool(self.damping))
+        if not isinstance(self.fail_fast, (bool, np.bool_)):
+            raise ValueError(f"fail_fast = {self.fail_fast!r} must be True or False")
+        self._set("fail_fast", bool(self.fail_fast))
 
     def _set(self, name, value):
         object.__setattr__(self, name, value)
@@ -1011,8 +1014,8 @@ def _correct(tr, p, prev, ds):
     row, z0 = t * tr.weights, p.z
     z, _, reason, it, _ = bordered_newton(tr.d, tr.predict(p, t, ds), row, lambda z: row @ (z - z0) - ds,
                                           tol=s.newton_tol, max_iter=s.newton_max_iter,
-                                          policy=POLISHED if s.damping else _UNDAMPED,
-                                          solver=DENSE if s.damping else LU)
+                                          policy=_FAIL_FAST if s.fail_fast else POLISHED,
+                                          solver=LU if s.fail_fast else DENSE)
     if z is None:
         return None, reason
     frame = tr.frame(z[:n], z[n], p.tau * tr.weights)

@@ -1172,8 +1172,8 @@ class GalerkinRod:
             ``discrete=False`` and error bars); the N-mode problem's own event
             is kept with ``discrete=True``.  Use ``()`` to continue the
             discrete problem beyond it.  Without ``settings``, a trace that
-            stops at ``"ellipticity"`` uses the undamped corrector
-            (``damping=False``; a ``changes`` entry overrides it).
+            stops at ``"ellipticity"`` rejects an overshooting step at once
+            (``fail_fast=True``; a ``changes`` entry overrides it).
         direction : {+1, -1}
             Half-branch (sign of eta).
         progress : bool or callable(step, eta, sigma), optional
@@ -1197,7 +1197,7 @@ class GalerkinRod:
         stops = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
         if settings is None and "ellipticity" in stops:
             # the trace ends at the first loss of ellipticity, before the discrete branch
-            # twists: an undamped corrector rejects an overshooting step at once
-            changes.setdefault("damping", False)
+            # twists: an overshooting step is rejected at once
+            changes.setdefault("fail_fast", True)
         return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
                                       progress, **changes)

@@ -33,9 +33,9 @@ The iteration (one text for every caller)
   each step at least halves the residual, and refreshed after a slower or a
   rejected step;
 * damping: a step that does not decrease ``max |F|`` (or whose residual
-  cannot be evaluated) is halved, up to 5 times (``Policy.max_halvings``); a
-  stalled target either takes the longest evaluable step (``accept_stalled``)
-  or fails;
+  cannot be evaluated) is halved, up to 5 times (only while the residual is
+  within ``damp_within`` times tol; farther it fails); a stalled target either
+  takes the longest evaluable step (``accept_stalled``) or fails;
 * polish: after reaching ``tol`` up to ``polish_steps`` extra steps, kept
   while each does not increase the residual and continued while it halves it
   (near a branch point Newton converges linearly; driving the residual to
@@ -131,22 +131,23 @@ class Policy:
     chord : reuse a Jacobian while each step at least halves the residual.
     polish_steps : extra steps after reaching tol (kept while not increasing the residual).
     settled : a residual below ``settled * tol`` is not polished.
-    accept_stalled : after ``max_halvings`` rejected halvings take the longest evaluable
+    accept_stalled : after ``MAX_HALVINGS`` rejected halvings take the longest evaluable
         step (True) or fail with ``"max_iter"`` (False).
-    max_halvings : how often a rejected step with a fresh Jacobian is halved; 0 ends the
-        target at the first such step (a continuation corrector: a predictor that Newton
-        does not improve at once is rejected and the step retried shorter).
     polish_chord : the polish steps reuse the Jacobian of the step that reached tol (while
         they halve the residual) also without ``chord``; the Newton steps and their count
         are those of the fresh-Jacobian iteration.
+    damp_within : a rejected step is halved only while the residual is below
+        ``damp_within * tol``; farther, it ends the target (a continuation corrector: the
+        predictor lies outside Newton's basin, a shorter continuation step is cheaper than
+        damped steps; near tol, where rounding makes full steps non-monotone, it damps).
     """
 
     chord: bool = False
     polish_steps: int = 0
     settled: float = 0.0
     accept_stalled: bool = True
-    max_halvings: int = MAX_HALVINGS
     polish_chord: bool = False
+    damp_within: float = math.inf
 
 
 #: One target, a fresh Jacobian every step (the tracer, :func:`newton_equilibrium`).
@@ -462,13 +463,19 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 g.polish = policy.polish_steps          # polishing stalled: keep the state
             elif not g.fresh:
                 g.jac = g.step = None                   # rejected chord step: refresh
+            elif old > policy.damp_within * tol:        # rejected far from tol: no damping
+                if exc is not None:
+                    fail(t, "domain", _domain_reason(exc, g.it))
+                else:
+                    fail(t, "max_iter", f"the Newton step did not decrease the residual "
+                                        f"{old:.2e} (no damping above {policy.damp_within:g} tol)")
             else:                                       # rejected Newton step: halve it
                 if exc is not None:
                     g.error = g.error or exc
                 elif g.fallback is None and (g.half == 1.0 or math.isfinite(new)):
                     g.fallback = (trial[k].copy(), rt, new)
                 g.half *= 0.5
-                if g.half < 0.5 ** policy.max_halvings:
+                if g.half < 0.5 ** MAX_HALVINGS:
                     if policy.accept_stalled and g.fallback is not None:
                         Z[t], R[t], res[t] = g.fallback
                         g.it += 1
@@ -476,8 +483,8 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                     elif g.error is not None and g.fallback is None:
                         fail(t, "domain", _domain_reason(g.error, g.it + 1), g.it + 1)
                     else:
-                        fail(t, "max_iter", f"no decrease of the residual after "
-                                            f"{policy.max_halvings} step halvings")
+                        fail(t, "max_iter", f"no decrease of the residual after {MAX_HALVINGS} "
+                                            "step halvings")
         todo = alive(todo, before)
     out = []
     for t, g in enumerate(tg):
