@@ -563,20 +563,20 @@ class _Tracer:
         ``det K``, so ``det [[H, g_sigma], [v^T]] = v . w = det K (v . t)`` and, with
         ``tau`` along ``t``, the sign is that of ``det K``.
         """
-        import scipy.linalg
+        from scipy.linalg.lapack import dgetrf, dgetrs
         H = self.hess(a, sigma)
         K = bordered_matrix(H, self.gsig(a), row)
         if not np.isfinite(K).all():
             return H, None, math.nan
-        lu, piv = scipy.linalg.lu_factor(K, overwrite_a=True, check_finite=False)
-        diag = np.diagonal(lu)
-        if not diag.all():
+        lu, piv, info = dgetrf(K, overwrite_a=1)
+        if info != 0:                       # an exactly zero pivot: singular
             return H, None, math.nan
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        t = scipy.linalg.lu_solve((lu, piv), rhs, check_finite=False)
+        t, _ = dgetrs(lu, piv, rhs)
         if not np.isfinite(t).all():
             return H, None, math.nan
+        diag = np.diagonal(lu)
         swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
         sign = (-1.0) ** (swaps + int(np.count_nonzero(diag < 0.0)))
         return H, self.unit(t), sign
