@@ -27,16 +27,25 @@ The trivial configuration ``a = 0`` must be an equilibrium for every sigma
 
 Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
 -----------------------------------------------------------
-1. *Start*: sigma_c is refined by a secant iteration on the Hessian
-   eigenvalue of ``H(0, sigma)`` belonging to the critical mode; the critical
-   vector ``c`` (amplitude 1) is ``d.critical_vector()`` or that eigenvector.
+1. *Start*: sigma_c is refined as the zero of the Hessian eigenvalue of
+   ``H(0, sigma)`` belonging to the critical mode: by Newton on the null pair
+   ``H(0, sigma) v = 0``, ``c . v = c . c`` when ``d.critical_vector()`` gives
+   ``c``, else by a secant iteration on the eigenvalue nearest zero (whose
+   eigenvector is then ``c``); ``c`` is rescaled to amplitude 1.
 2. *Branch switching*: the first point is solved at fixed ``eta1 = +-ds0``
-   (:func:`newton_equilibrium`) from the pitchfork predictor
-   ``a = eta1 c``, ``sigma = sigma_c + beta2 eta1^2 / 2``.
+   (:func:`newton_equilibrium`) from the branch series
+   (:func:`galerkin_rod.series.branch_series`, for a
+   :class:`~galerkin_rod.problem.SeriesDiscretization`; its ``beta2`` is
+   reported) or else the pitchfork predictor ``a = eta1 c``,
+   ``sigma = sigma_c + beta2 eta1^2 / 2``.
 3. *Steps*: tangent ``t = (t_a, t_sigma)`` from the bordered system
-   ``[[H, g_sigma], [t_prev^T M]] t = [0, 1]``, predictor ``z + ds t`` (or the
-   secant), corrector Newton on ``gradient = 0`` plus the arclength equation
-   ``<z - z_prev, t>_M = ds``.
+   ``[[H, g_sigma], [t_prev^T M]] t = [0, 1]`` (one LU factorisation, which
+   also gives the sign of ``det [[H, g_sigma], [t^T]]``), predictor: the
+   branch series where it meets the arclength hyperplane while the trace is
+   within the series' reach (:meth:`_Tracer.predict`), else ``z + ds t`` (or
+   the secant); corrector Newton on ``gradient = 0`` plus the arclength
+   equation ``<z - z_prev, t>_M = ds``.  The predictor changes only the
+   Newton iterations, not the point (the solution on the hyperplane).
 4. *Metric*: ``<(a, s), (b, r)>_M = a.b / |c|^2 + sigma_weight * s r``,
    so near the bifurcation (``a ~ eta c``) a step of length ``ds`` changes
    the amplitude by about ``ds``, and ``sigma_weight`` sets how much a pure
@@ -44,8 +53,10 @@ Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
 5. *Step control*: ``ds`` grows by ``grow_factor`` after a corrector that
    converged in at most ``fast_newton_iter`` iterations, shrinks after one
    needing more than twice that, and is halved (retrying) after a failed
-   corrector (damped Newton; a ValueError/ArithmeticError from ``d``, e.g.
-   mu <= 0, counts as a failure) or a tangent that turned by more than
+   corrector (damped Newton, or with ``fail_fast`` one that gives up at the
+   first step not decreasing a residual far from tol; a
+   ValueError/ArithmeticError from ``d``, e.g. mu <= 0, counts as a
+   failure) or a tangent that turned by more than
    ``max_tangent_angle``; the branch stops with status ``"step_too_small"``
    when ``ds < ds_min``.  A step holding several singular points is bisected
    until they are separated (or closer than ``ds_resolve``).
@@ -61,8 +72,9 @@ Events (test function whose sign change between two accepted points marks it)
     ``stability`` event accompanies it); stored in ``event_values["fold"]``
     and located on ``d sigma / ds`` (equivalently ``d sigma / d eta = 0``).
 ``stability``
-    ``n_negative`` changes; located as the zero of the Hessian eigenvalue
-    ``lambda_k`` (ascending order, ``k = min`` of the two Morse indices).
+    ``n_negative`` (the inertia of the Hessian's ``L D L^T`` factorisation)
+    changes; located as the zero of the Hessian eigenvalue ``lambda_k``
+    (ascending order, ``k = min`` of the two Morse indices).
 ``bifurcation``
     the starting branch point (with the refined sigma_c) and any later
     simple branch point, detected by a sign change of
@@ -82,7 +94,10 @@ Every location is an Illinois (modified regula falsi) iteration, safeguarded
 by bisection, in the secant parameter of the step: each trial point is
 re-solved by the arclength corrector on the secant hyperplane (this is
 ``newton_equilibrium`` at fixed eta where eta is monotone, and also works
-through turning points of eta).  An event is ``converged`` when the two
+through turning points of eta).  The test functions that are smooth along
+the branch (user kinds, sigma bounds) take inverse quadratic interpolation
+steps and chord re-solves; those of singular points keep Illinois and fresh
+Jacobians (their re-solves are ill-conditioned).  An event is ``converged`` when the two
 bracketing equilibria differ by ``<= event_tol`` in eta and in the metric.
 Near branch points the equilibria are ill-conditioned (two branches cross):
 the achievable accuracy is then about the square root of the rounding
