@@ -118,6 +118,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 import numpy as np
+from numpy.polynomial.polynomial import polyval
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
@@ -513,14 +514,6 @@ def _inverse_quadratic(points):
             + t2 * f0 * f1 / ((f2 - f0) * (f2 - f1)))
 
 
-def _polyval(coef, x):
-    """``sum_k coef[k] x^k`` (Horner)."""
-    out = 0.0
-    for c in coef[::-1]:
-        out = out * x + c
-    return out
-
-
 def _flips(f, g):
     """Sign change between two finite test values (a zero at the end counts)."""
     return bool(np.isfinite(f) and np.isfinite(g) and f != 0.0 and (g == 0.0 or np.sign(f) != np.sign(g)))
@@ -621,7 +614,7 @@ class _Tracer:
         coef[0] -= float(row @ p.z) + ds
         dcoef = coef[1:] * np.arange(1, coef.size)
         for _ in range(20):
-            step = _polyval(coef, eta) / _polyval(dcoef, eta)
+            step = float(polyval(eta, coef) / polyval(eta, dcoef))
             eta -= step
             if not abs(step) > 1e-15 * max(1.0, abs(eta)):
                 break
@@ -970,37 +963,35 @@ def _critical_eigenvalue_zero(tr, sigma_c):
 
 
 def _null_pair(tr, sigma_c, c):
-    """Newton on ``H(0, sigma) v = 0``, ``c . v = c . c`` from ``(sigma_c, c)``.
+    """Newton (:func:`galerkin_rod.newton.newton`, polished) on ``H(0, sigma) v = 0``,
+    ``c . v = c . c`` for ``z = (v, sigma)`` from ``(c, sigma_c)``.
 
     The zero of the critical Hessian eigenvalue of the secant route, as the singular
     point of the pencil ``H(0, sigma) = H_0 + sigma H_1`` (the energy is affine in
     sigma, eq. (wtot)): ``H_1 v`` in the bordered Jacobian is a difference of two
-    Hessians, the residual ``H(0, sigma) v`` is evaluated exactly.  Returns
-    ``(sigma_c, v, Rayleigh quotient of v, converged)``; unconverged, the guesses.
+    Hessians, the residual ``H(0, sigma) v`` is evaluated exactly (tolerance 1e-13
+    of ``max |H| max |c|``, then polished).  Returns ``(sigma_c, v, Rayleigh quotient
+    of v, converged)``; unconverged, the guesses.
     """
     zero, n = np.zeros(tr.n), tr.n
     c = np.array(c, dtype=float)
-    H = tr.hess(zero, sigma_c)
-    H1 = tr.hess(zero, sigma_c + 1.0) - H
-    v, s, ok = c.copy(), sigma_c, False
-    J = np.empty((n + 1, n + 1))
-    J[n, :n], J[n, n] = c, 0.0
-    for _ in range(20):
-        J[:n, :n], J[:n, n] = H, H1 @ v
-        try:
-            dz = np.linalg.solve(J, np.append(H @ v, c @ v - c @ c))
-        except np.linalg.LinAlgError:
-            break
-        if not np.isfinite(dz).all():
-            break
-        v, s = v - dz[:n], s - dz[n]
-        H = tr.hess(zero, s)
-        if abs(dz[n]) <= 1e-14 * (1.0 + abs(s)):
-            ok = True
-            break
-    if not (ok and math.isfinite(s)):
+    last = [sigma_c, tr.hess(zero, sigma_c)]
+    H1 = tr.hess(zero, sigma_c + 1.0) - last[1]
+
+    def hess(s):                          # H(0, s), the last one kept
+        if s != last[0]:
+            last[:] = [s, tr.hess(zero, s)]
+        return last[1]
+
+    row = np.append(c, 0.0)
+    tol = 1e-13 * float(np.abs(last[1]).max()) * float(np.abs(c).max())
+    z, *_ = newton(lambda z: np.append(hess(z[n]) @ z[:n], c @ z[:n] - c @ c),
+                   lambda z: bordered_matrix(hess(z[n]), H1 @ z[:n], row),
+                   np.append(c, sigma_c), tol, 20, polish=True)
+    if z is None:
         return sigma_c, c, math.nan, False
-    return s, v, float(v @ H @ v / (v @ v)), True
+    v, s = z[:n], float(z[n])
+    return s, v, float(v @ hess(s) @ v / (v @ v)), True
 
 
 def _switch(tr, p0, c, beta2):
