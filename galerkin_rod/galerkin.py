@@ -926,12 +926,15 @@ class GalerkinRod:
         interpolant (the modal fields are exact there) in the two neighbouring
         cells by the vectorised search of the orbit minima
         (:func:`galerkin_rod.first_integrals._local_minimum`: :data:`_ORBIT_PASSES`
-        passes of :data:`_ORBIT_POINTS` abscissae and a parabola through the last three).
+        passes of :data:`_ORBIT_POINTS` abscissae and a parabola through the last three);
+        a function constant on the grid (the straight state) is that constant.
         """
         from .first_integrals import _local_minimum
         f = self._grid_fields(a)
         vals = fn(f.mu, f.mu_x, f.theta_x)
         j = int(np.argmin(vals))
+        if vals[j] == vals.max():              # constant (the straight state): nothing to refine
+            return float(vals[j])
         return float(_local_minimum(self._point_fields_fn(a, fn), f.x[j], 1.0 / vals.size,
                                     float(vals[j]), passes=_ORBIT_PASSES,
                                     points=_ORBIT_POINTS))
