@@ -97,8 +97,9 @@ re-solved by the arclength corrector on the secant hyperplane (this is
 through turning points of eta).  The test functions that are smooth along
 the branch (user kinds, sigma bounds) take inverse quadratic interpolation
 steps and chord re-solves; those of singular points keep Illinois and fresh
-Jacobians (their re-solves are ill-conditioned).  An event is ``converged`` when the two
-bracketing equilibria differ by ``<= event_tol`` in eta and in the metric.
+Jacobians (their re-solves are ill-conditioned).  An event is ``converged``
+when the two bracketing equilibria differ by ``<= event_tol`` in eta and in
+the metric.
 Near branch points the equilibria are ill-conditioned (two branches cross):
 the achievable accuracy is then about the square root of the rounding
 error (typically 1e-7 to 1e-9), and such events are reported with
@@ -118,13 +119,12 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 import numpy as np
-from numpy.polynomial.polynomial import polyval
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
-from .newton import (DENSE, LU, POLISHED, NewtonResult, amplitude_vector, batch_targets, bordered_matrix,
-                     bordered_newton, bordered_newton_batch, equilibrium_result, newton,
-                     residual_scale)
+from .newton import (DENSE, LU, POLISHED, NewtonResult, amplitude_vector, batch_targets,
+                     bordered_matrix, bordered_newton, bordered_newton_batch, equilibrium_result,
+                     newton, residual_scale)
 from .params import check_scalar
 from .problem import SeriesDiscretization
 
@@ -612,9 +612,9 @@ class _Tracer:
         coef = ser.a_coefficients @ row[:n]
         coef[:ser.sigma_coefficients.size] += row[n] * ser.sigma_coefficients
         coef[0] -= float(row @ p.z) + ds
-        dcoef = coef[1:] * np.arange(1, coef.size)
+        coef, dcoef = coef[::-1], (coef[1:] * np.arange(1, coef.size))[::-1]   # np.polyval order
         for _ in range(20):
-            step = float(polyval(eta, coef) / polyval(eta, dcoef))
+            step = float(np.polyval(coef, eta) / np.polyval(dcoef, eta))
             eta -= step
             if not abs(step) > 1e-15 * max(1.0, abs(eta)):
                 break
@@ -1018,7 +1018,8 @@ def _correct(tr, p, prev, ds):
     s, n = tr.s, tr.n
     t = tr.unit(p.z - prev.z) if s.predictor == "secant" and prev is not None else p.tau
     row, z0 = t * tr.weights, p.z
-    z, _, reason, it, _ = bordered_newton(tr.d, tr.predict(p, t, ds), row, lambda z: row @ (z - z0) - ds,
+    z, _, reason, it, _ = bordered_newton(tr.d, tr.predict(p, t, ds), row,
+                                          lambda z: row @ (z - z0) - ds,
                                           tol=s.newton_tol, max_iter=s.newton_max_iter,
                                           policy=_FAIL_FAST if s.fail_fast else POLISHED,
                                           solver=LU if s.fail_fast else DENSE)

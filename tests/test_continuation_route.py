@@ -177,7 +177,8 @@ def test_series_predictor_and_fail_fast_give_the_tangent_trace(p):
             assert abs(e.eta - f.eta) <= 1e-10 and abs(e.sigma - f.sigma) <= 1e-10
             assert e.converged == f.converged
     assert "series predictor" in _trace(d).events[0].message
-    assert abs(_trace(d).metadata["beta2"] - d.pitchfork().beta2) <= 1e-12 * abs(d.pitchfork().beta2)
+    beta2 = d.pitchfork().beta2                      # the Lyapunov-Schmidt reduction's
+    assert abs(_trace(d).metadata["beta2"] - beta2) <= 1e-12 * abs(beta2)
 
 
 def test_fail_fast_rejects_overshooting_steps_in_fewer_evaluations():
@@ -226,7 +227,8 @@ def test_orbit_minimum_matches_brent(eta):
 # ------------------------------------------------------------------ Newton policies
 def _arctan(policy):
     """Newton on arctan(z) = 0 from z0 = 2: full steps diverge, damped ones converge."""
-    return nw.solve(lambda idx, Z: np.arctan(Z), lambda idx, Z: [np.array([[1.0 / (1.0 + Z[0, 0] ** 2)]])],
+    return nw.solve(lambda idx, Z: np.arctan(Z),
+                    lambda idx, Z: [np.array([[1.0 / (1.0 + Z[0, 0] ** 2)]])],
                     np.array([[2.0]]), tol=1e-12, max_iter=30, policy=policy)[0]
 
 
