@@ -27,16 +27,25 @@ The trivial configuration ``a = 0`` must be an equilibrium for every sigma
 
 Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
 -----------------------------------------------------------
-1. *Start*: sigma_c is refined by a secant iteration on the Hessian
-   eigenvalue of ``H(0, sigma)`` belonging to the critical mode; the critical
-   vector ``c`` (amplitude 1) is ``d.critical_vector()`` or that eigenvector.
+1. *Start*: sigma_c is refined as the zero of the Hessian eigenvalue of
+   ``H(0, sigma)`` belonging to the critical mode: by Newton on the null pair
+   ``H(0, sigma) v = 0``, ``c . v = c . c`` when ``d.critical_vector()`` gives
+   ``c``, else by a secant iteration on the eigenvalue nearest zero (whose
+   eigenvector is then ``c``); ``c`` is rescaled to amplitude 1.
 2. *Branch switching*: the first point is solved at fixed ``eta1 = +-ds0``
-   (:func:`newton_equilibrium`) from the pitchfork predictor
-   ``a = eta1 c``, ``sigma = sigma_c + beta2 eta1^2 / 2``.
+   (:func:`newton_equilibrium`) from the branch series
+   (:func:`galerkin_rod.series.branch_series`, for a
+   :class:`~galerkin_rod.problem.SeriesDiscretization`; its ``beta2`` is
+   reported) or else the pitchfork predictor ``a = eta1 c``,
+   ``sigma = sigma_c + beta2 eta1^2 / 2``.
 3. *Steps*: tangent ``t = (t_a, t_sigma)`` from the bordered system
-   ``[[H, g_sigma], [t_prev^T M]] t = [0, 1]``, predictor ``z + ds t`` (or the
-   secant), corrector Newton on ``gradient = 0`` plus the arclength equation
-   ``<z - z_prev, t>_M = ds``.
+   ``[[H, g_sigma], [t_prev^T M]] t = [0, 1]`` (one LU factorisation, which
+   also gives the sign of ``det [[H, g_sigma], [t^T]]``), predictor: the
+   branch series where it meets the arclength hyperplane while the trace is
+   within the series' reach (:meth:`_Tracer.predict`), else ``z + ds t`` (or
+   the secant); corrector Newton on ``gradient = 0`` plus the arclength
+   equation ``<z - z_prev, t>_M = ds``.  The predictor changes only the
+   Newton iterations, not the point (the solution on the hyperplane).
 4. *Metric*: ``<(a, s), (b, r)>_M = a.b / |c|^2 + sigma_weight * s r``,
    so near the bifurcation (``a ~ eta c``) a step of length ``ds`` changes
    the amplitude by about ``ds``, and ``sigma_weight`` sets how much a pure
@@ -44,8 +53,10 @@ Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
 5. *Step control*: ``ds`` grows by ``grow_factor`` after a corrector that
    converged in at most ``fast_newton_iter`` iterations, shrinks after one
    needing more than twice that, and is halved (retrying) after a failed
-   corrector (damped Newton; a ValueError/ArithmeticError from ``d``, e.g.
-   mu <= 0, counts as a failure) or a tangent that turned by more than
+   corrector (damped Newton, or with ``fail_fast`` one that gives up at the
+   first step not decreasing a residual far from tol; a
+   ValueError/ArithmeticError from ``d``, e.g. mu <= 0, counts as a
+   failure) or a tangent that turned by more than
    ``max_tangent_angle``; the branch stops with status ``"step_too_small"``
    when ``ds < ds_min``.  A step holding several singular points is bisected
    until they are separated (or closer than ``ds_resolve``).
@@ -61,8 +72,9 @@ Events (test function whose sign change between two accepted points marks it)
     ``stability`` event accompanies it); stored in ``event_values["fold"]``
     and located on ``d sigma / ds`` (equivalently ``d sigma / d eta = 0``).
 ``stability``
-    ``n_negative`` changes; located as the zero of the Hessian eigenvalue
-    ``lambda_k`` (ascending order, ``k = min`` of the two Morse indices).
+    ``n_negative`` (the inertia of the Hessian's ``L D L^T`` factorisation)
+    changes; located as the zero of the Hessian eigenvalue ``lambda_k``
+    (ascending order, ``k = min`` of the two Morse indices).
 ``bifurcation``
     the starting branch point (with the refined sigma_c) and any later
     simple branch point, detected by a sign change of
@@ -82,8 +94,12 @@ Every location is an Illinois (modified regula falsi) iteration, safeguarded
 by bisection, in the secant parameter of the step: each trial point is
 re-solved by the arclength corrector on the secant hyperplane (this is
 ``newton_equilibrium`` at fixed eta where eta is monotone, and also works
-through turning points of eta).  An event is ``converged`` when the two
-bracketing equilibria differ by ``<= event_tol`` in eta and in the metric.
+through turning points of eta).  The test functions that are smooth along
+the branch (user kinds, sigma bounds) take inverse quadratic interpolation
+steps and chord re-solves; those of singular points keep Illinois and fresh
+Jacobians (their re-solves are ill-conditioned).  An event is ``converged``
+when the two bracketing equilibria differ by ``<= event_tol`` in eta and in
+the metric.
 Near branch points the equilibria are ill-conditioned (two branches cross):
 the achievable accuracy is then about the square root of the rounding
 error (typically 1e-7 to 1e-9), and such events are reported with
@@ -106,10 +122,11 @@ import numpy as np
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
-from .newton import (DENSE, LU, NewtonResult, amplitude_vector, batch_targets, bordered_matrix,
-                     bordered_newton, bordered_newton_batch, equilibrium_result, newton,
-                     residual_scale)
+from .newton import (DENSE, LU, POLISHED, NewtonResult, amplitude_vector, batch_targets,
+                     bordered_matrix, bordered_newton, bordered_newton_batch, equilibrium_result,
+                     newton, residual_scale)
 from .params import check_scalar
+from .problem import SeriesDiscretization
 
 __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_branch"]
 
@@ -119,6 +136,22 @@ __all__ = ["ContinuationSettings", "NewtonResult", "newton_equilibrium", "trace_
 #: near a branch point the corrector is ill-conditioned and legitimately
 #: moves by more than the (tiny) bracket.
 _JUMP_FLOOR = 1e-6
+
+#: The pseudo-arclength corrector of ``ContinuationSettings(fail_fast=True)`` (the trace to
+#: the first loss of ellipticity): :data:`~galerkin_rod.newton.POLISHED` that fails at a Newton
+#: step not decreasing a residual above ``1e3 tol`` and at a stall, and polishes with the
+#: Jacobian of the last Newton step.  (:data:`~galerkin_rod.newton.POLISHED` itself keeps
+#: fresh Jacobians: near branch points, which a trace past the loss of ellipticity meets,
+#: chord polishing stalls earlier and moves the points and events there by up to ~1e-8.)
+_FAIL_FAST = dataclasses.replace(POLISHED, accept_stalled=False, polish_chord=True,
+                                 damp_within=1e3)
+
+#: The re-solves of a smooth event location (:meth:`_Tracer.locate`): chord steps from the
+#: LU factors of the first Jacobian, damped, polished to roundoff, not at all from a predictor
+#: already there (``1e-5 newton_tol``; the trial points close in on each other).  The tests
+#: of singular points keep :data:`~galerkin_rod.newton.POLISHED`: there chord polishing
+#: stalls earlier and moves the located branch point by up to ~1e-8.
+_RESOLVE = dataclasses.replace(POLISHED, chord=True, settled=1e-5)
 
 #: Relative threshold below which the critical eigenvalue at the starting
 #: bifurcation point is treated as zero when counting negative eigenvalues.
@@ -173,6 +206,18 @@ class ContinuationSettings:
         two eigenvalue crossings, ...) is bisected until they are separated
         or closer than this (then reported as one branch point),
         ``>= ds_min``.
+    fail_fast : bool
+        ``False``: the corrector halves a Newton step that does not decrease
+        the residual (up to 5 times, then takes the longest evaluable step)
+        and may take all ``newton_max_iter`` steps to fail.  ``True``: a step
+        that does not decrease a residual above ``1e3 newton_tol`` (the
+        predictor is outside Newton's basin), or still does not after 5
+        halvings, ends the corrector at once and the continuation step is
+        retried shorter (as in AUTO-07p), so that an overshooting predictor
+        costs one Newton step.  Accepted points reached without damping are
+        the same either way; where damping was needed (past the loss of
+        ellipticity, where the discrete branch twists), the trace takes
+        shorter steps there.
 
     Raises
     ------
@@ -197,6 +242,7 @@ class ContinuationSettings:
     sigma_weight: float = 1.0
     predictor: str = "tangent"
     ds_resolve: float = 1e-6
+    fail_fast: bool = False
 
     def __post_init__(self):
         pos = dict(lo=0.0, lo_open=True)
@@ -226,6 +272,9 @@ class ContinuationSettings:
         self._set("sigma_bounds", self._checked_bounds())
         if self.predictor not in ("tangent", "secant"):
             raise ValueError(f"predictor = {self.predictor!r} is not one of 'tangent', 'secant'")
+        if not isinstance(self.fail_fast, (bool, np.bool_)):
+            raise ValueError(f"fail_fast = {self.fail_fast!r} must be True or False")
+        self._set("fail_fast", bool(self.fail_fast))
 
     def _set(self, name, value):
         object.__setattr__(self, name, value)
@@ -377,8 +426,7 @@ class _Point:
     sigma: float
     eta: float
     tau: np.ndarray | None          # unit tangent (metric M), shape (n+1,)
-    eigs: np.ndarray                # ascending Hessian eigenvalues
-    n_negative: int
+    n_negative: int                 # negative eigenvalues of the Hessian
     values: dict = field(default_factory=dict)  # user test functions
     fold: float = math.nan          # d sigma / ds
     det_sign: float = math.nan      # sign det [[H, g_sigma], [tau^T]]
@@ -424,6 +472,48 @@ def _hermite(theta, lo, hi, dz_dtheta):
     return (h00 * p0.z + h10 * h * dz_dtheta(p0.tau) + h01 * p1.z + h11 * h * dz_dtheta(p1.tau))
 
 
+def _n_negative(H, rel=0.0):
+    """Number of eigenvalues of the symmetric ``H`` below ``-rel * max(1, max |eig|)``.
+
+    ``rel = 0``: the inertia of the Bunch-Kaufman factorisation ``H = L D L^T``
+    (LAPACK ``dsytrf``; Sylvester's law: the negative eigenvalues of the 1x1 and
+    2x2 blocks of ``D``).  ``rel > 0``: a Cholesky factorisation of
+    ``H + rel * max(1, max |H_kk|) I`` (``max |H_kk| <= max |eig|``) proves there
+    is none; otherwise the eigenvalues decide.
+    """
+    if rel:
+        shift = rel * max(1.0, float(np.abs(np.diagonal(H)).max()))
+        try:
+            np.linalg.cholesky(H + shift * np.eye(H.shape[0]))
+            return 0
+        except np.linalg.LinAlgError:
+            eigs = np.linalg.eigvalsh(H)
+            return int(np.sum(eigs < -rel * max(1.0, float(np.abs(eigs).max()))))
+    from scipy.linalg.lapack import dsytrf
+    ldl, ipiv, info = dsytrf(H, lower=1)
+    if info < 0 or not np.isfinite(ldl).all():
+        return int(np.sum(np.linalg.eigvalsh(H) < 0.0))
+    d = np.diagonal(ldl)
+    pairs = np.flatnonzero(ipiv < 0)
+    neg = int(np.count_nonzero(d[ipiv > 0] < 0.0))
+    k = 0
+    while k < pairs.size:                     # 2x2 blocks: consecutive negative pivots
+        j = pairs[k]
+        det = d[j] * d[j + 1] - ldl[j + 1, j] ** 2
+        neg += 1 if det < 0.0 else 2 if d[j] + d[j + 1] < 0.0 else 0
+        k += 2
+    return neg
+
+
+def _inverse_quadratic(points):
+    """Zero of the quadratic ``t(f)`` through three ``(t, f)`` (NaN if two ``f`` coincide)."""
+    (t0, f0), (t1, f1), (t2, f2) = points
+    if f0 == f1 or f1 == f2 or f0 == f2:
+        return math.nan
+    return (t0 * f1 * f2 / ((f0 - f1) * (f0 - f2)) + t1 * f0 * f2 / ((f1 - f0) * (f1 - f2))
+            + t2 * f0 * f1 / ((f2 - f0) * (f2 - f1)))
+
+
 def _flips(f, g):
     """Sign change between two finite test values (a zero at the end counts)."""
     return bool(np.isfinite(f) and np.isfinite(g) and f != 0.0 and (g == 0.0 or np.sign(f) != np.sign(g)))
@@ -447,6 +537,7 @@ class _Tracer:
         self.points, self.events = [], []
         self.weights = None   # metric weights, shape (n+1,), set at the start
         self.monitor = None   # callable(a, values) -> reason or None (trace_branch)
+        self.series, self.reach = None, 0.0   # BranchSeries predictor and its reach in |eta|
 
     # ---------------------------------------------------------------- metric
     def dot(self, x, y):
@@ -470,41 +561,92 @@ class _Tracer:
         """``[[H, g_sigma], [row]]`` at ``(a, sigma)`` (the Newton matrix of the corrector)."""
         return DENSE.bordered(self.d, a, sigma, row)
 
-    def tangent(self, a, sigma, row):
-        """Unit tangent solving ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular)."""
-        J = self.bordered(a, sigma, row)
+    def frame(self, a, sigma, row):
+        """``(H, tau, det_sign)`` at ``(a, sigma)``: the Hessian, the unit tangent solving
+        ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular) and the sign of
+        ``det [[H, g_sigma], [tau^T]]`` (NaN without a tangent).
+
+        One LU factorisation of ``K = [[H, g_sigma], [row]]`` gives both: by Cramer's
+        rule ``K^{-1} e_last`` is the cofactor vector ``w`` of the last row over
+        ``det K``, so ``det [[H, g_sigma], [v^T]] = v . w = det K (v . t)`` and, with
+        ``tau`` along ``t``, the sign is that of ``det K``.
+        """
+        from scipy.linalg.lapack import dgetrf, dgetrs
+        H = self.hess(a, sigma)
+        K = bordered_matrix(H, self.gsig(a), row)
+        if not np.isfinite(K).all():
+            return H, None, math.nan
+        lu, piv, info = dgetrf(K, overwrite_a=1)
+        if info != 0:                       # an exactly zero pivot: singular
+            return H, None, math.nan
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        try:
-            t = np.linalg.solve(J, rhs)
-        except np.linalg.LinAlgError:
-            return None
-        return self.unit(t) if np.all(np.isfinite(t)) else None
+        t, _ = dgetrs(lu, piv, rhs)
+        if not np.isfinite(t).all():
+            return H, None, math.nan
+        diag = np.diagonal(lu)
+        swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+        sign = (-1.0) ** (swaps + int(np.count_nonzero(diag < 0.0)))
+        return H, self.unit(t), sign
 
-    def make_point(self, a, sigma, eta, tau, newton_iter=0, n_negative=None):
-        H = self.hess(a, sigma)
-        eigs = np.linalg.eigvalsh(H)
+    def tangent(self, a, sigma, row):
+        """Unit tangent solving ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular)."""
+        return self.frame(a, sigma, row)[1]
+
+    def predict(self, p, t, ds):
+        """Predictor of the corrector on the hyperplane ``<z - z_p, t>_M = ds``.
+
+        The branch series (:class:`galerkin_rod.series.BranchSeries`) where it
+        meets the hyperplane, while that lies within its reach (``|eta| <=``
+        ``validity(REACH_DELTA)``) and no accepted point has left the reach (a
+        return to it, past a fold, is on another sheet): ``row . z(eta)`` is a
+        polynomial in eta, whose root Newton finds from the tangent predictor's
+        eta.  Otherwise, or if that fails, the tangent predictor ``z_p + ds t``.
+        """
+        z = p.z + ds * t
+        ser, n = self.series, self.n
+        eta = float(self.ell @ z[:n])
+        if ser is None or not abs(eta) <= self.reach:
+            return z
+        row = t * self.weights
+        coef = ser.a_coefficients @ row[:n]
+        coef[:ser.sigma_coefficients.size] += row[n] * ser.sigma_coefficients
+        coef[0] -= float(row @ p.z) + ds
+        coef, dcoef = coef[::-1], (coef[1:] * np.arange(1, coef.size))[::-1]   # np.polyval order
+        for _ in range(20):
+            step = float(np.polyval(coef, eta) / np.polyval(dcoef, eta))
+            eta -= step
+            if not abs(step) > 1e-15 * max(1.0, abs(eta)):
+                break
+        if not abs(eta) <= self.reach:      # NaN, or the root beyond the reach
+            return z
+        return np.append(ser.a(eta), ser.sigma(eta))
+
+    def make_point(self, a, sigma, eta, frame=None, newton_iter=0, n_negative=None):
+        """The point at ``(a, sigma)``; ``frame`` from :meth:`frame` (None: no tangent)."""
+        H, tau, det_sign = frame if frame is not None else (None, None, math.nan)
         if n_negative is None:
-            n_negative = int(np.sum(eigs < 0.0))
-        p = _Point(np.array(a, dtype=float), float(sigma), float(eta), tau, eigs, n_negative,
+            n_negative = _n_negative(self.hess(a, sigma) if H is None else H)
+        p = _Point(np.array(a, dtype=float), float(sigma), float(eta), tau, n_negative,
                    {k: float(f(a, sigma)) for k, f in self.funcs.items()}, newton_iter=newton_iter)
         if tau is not None:
-            p.fold = float(tau[-1])
-            J = bordered_matrix(H, self.gsig(a), tau)
-            sign, _ = np.linalg.slogdet(J)
-            p.det_sign = float(sign) if sign != 0 else math.nan
+            p.fold, p.det_sign = float(tau[-1]), det_sign
         return p
 
+    def point(self, a, sigma, eta, row, newton_iter=0):
+        """:meth:`make_point` with the tangent oriented by ``row``."""
+        return self.make_point(a, sigma, eta, self.frame(a, sigma, row), newton_iter)
+
     # ------------------------------------------------------------ location
-    def secant_solve(self, p, q, theta, lo, hi):
+    def secant_solve(self, p, q, theta, lo, hi, policy=POLISHED):
         """:meth:`_secant_solve`, retried from the nearer bracket solution on failure."""
-        m, reason = self._secant_solve(p, q, theta, lo, hi)
+        m, reason = self._secant_solve(p, q, theta, lo, hi, policy)
         if m is None:
             near = lo if theta - lo[0] <= hi[0] - theta else hi
-            m, reason = self._secant_solve(p, q, theta, near, near)
+            m, reason = self._secant_solve(p, q, theta, near, near, policy)
         return m, reason
 
-    def _secant_solve(self, p, q, theta, lo, hi):
+    def _secant_solve(self, p, q, theta, lo, hi, policy=POLISHED):
         """Equilibrium on the step p -> q at secant parameter ``theta`` in [0, 1].
 
         Solves ``gradient = 0`` with ``<z - z_p, t>_M = theta L`` where ``t`` is
@@ -525,7 +667,7 @@ class _Tracer:
         guess = _hermite(theta, lo, hi, lambda t: length * t / float(row @ t))
         z, _, reason, _, _ = bordered_newton(self.d, guess, row, lambda z: row @ (z - z0) - theta * length,
                                              tol=self.s.newton_tol, max_iter=2 * self.s.newton_max_iter,
-                                             polish=True)
+                                             policy=policy, solver=LU if policy.chord else DENSE)
         if z is None:
             return None, reason
         jump = math.sqrt(self.dot(z - guess, z - guess))
@@ -533,7 +675,7 @@ class _Tracer:
             return None, f"the corrector left the branch (moved {jump:.2e} from the predictor)"
         # no tangent for trial points: near a branch point it is ill-conditioned, and a
         # bad Hermite slope could send the next corrector onto the crossing branch
-        return _Point(z[:n], float(z[n]), float(self.d.amplitude(z[:n])), None, np.empty(0), 0), reason
+        return _Point(z[:n], float(z[n]), float(self.d.amplitude(z[:n])), None, 0), reason
 
     def fold_test(self, p, q):
         """``d sigma / ds`` with the tangent oriented along the secant p -> q."""
@@ -564,16 +706,23 @@ class _Tracer:
             return float(sign * sign0 * math.exp(min(val - ref, 700.0)))
         return test
 
-    def locate(self, test, p, q):
+    def locate(self, test, p, q, smooth=False, ends=None):
         """Zero of ``test(a, sigma)`` on the step p -> q (Illinois in the secant parameter).
 
         Each trial point is re-solved by :meth:`secant_solve`; the iteration
         stops when the bracketing solutions differ by ``<= event_tol`` both in
-        eta and in the metric ``M``.
+        eta and in the metric ``M``.  ``smooth``: a test function that is smooth
+        along the branch (the user kinds, a sigma bound; not the tests of
+        singular points, whose re-solves are ill-conditioned): each trial is the
+        inverse quadratic interpolant through the last three values when it lies
+        in the bracket (order 1.8 instead of Illinois' 1.4: about 4 re-solves
+        instead of 5 to 8 on the canonical branch), and bisection only after
+        three trials that did not halve the bracket.  ``ends``: the test values
+        at p and q when known (those of the user kinds are stored on the points).
         """
         tol, side = self.s.event_tol, 0
         lo, hi = (0.0, p), (1.0, q)
-        flo, fhi = test(p.a, p.sigma), test(q.a, q.sigma)
+        flo, fhi = ends if ends is not None else (test(p.a, p.sigma), test(q.a, q.sigma))
         if flo == 0.0 or fhi == 0.0:
             at = p if flo == 0.0 else q
             return _Located(at.eta, at.sigma, at.a, (at.eta, at.eta), True,
@@ -584,6 +733,7 @@ class _Tracer:
                             math.nan)
         length = math.sqrt(self.dot(q.z - p.z, q.z - p.z))
         widths, message = [1.0], f"not located to {tol:g} in {self.s.event_max_iter} iterations"
+        recent, lag = [(0.0, flo), (1.0, fhi)], 3 if smooth else 2
         for _ in range(self.s.event_max_iter):
             dz = hi[1].z - lo[1].z
             if abs(hi[1].eta - lo[1].eta) <= tol and math.sqrt(self.dot(dz, dz)) <= tol:
@@ -594,13 +744,16 @@ class _Tracer:
                 message = (f"stalled: the bracketing solutions still differ by "
                            f"{math.sqrt(self.dot(dz, dz)):.1e} (ill-conditioned, e.g. at a branch point)")
                 break
-            if len(widths) >= 3 and width > 0.5 * widths[-3]:
-                t = 0.5 * (lo[0] + hi[0])              # Illinois too slow: bisect
+            if len(widths) > lag and width > 0.5 * widths[-1 - lag]:
+                t = 0.5 * (lo[0] + hi[0])              # too slow: bisect
             else:
                 t = (lo[0] * fhi - hi[0] * flo) / (fhi - flo)
+                if smooth and len(recent) >= 3:
+                    iqi = _inverse_quadratic(recent[-3:])
+                    t = iqi if lo[0] < iqi < hi[0] else t
             margin = min(0.5 * tol / length, 0.25 * width)
             t = min(max(t, lo[0] + margin), hi[0] - margin)
-            m, reason = self.secant_solve(p, q, t, lo, hi)
+            m, reason = self.secant_solve(p, q, t, lo, hi, _RESOLVE if smooth else POLISHED)
             if m is None:
                 message = f"not located: Newton failed on the step ({reason})"
                 break
@@ -611,6 +764,7 @@ class _Tracer:
             if not np.isfinite(fm):
                 message = "not located: non-finite test function on the step"
                 break
+            recent.append((t, fm))
             if np.sign(fm) == np.sign(flo):
                 lo, flo = (t, m), fm
                 fhi = 0.5 * fhi if side == -1 else fhi
@@ -647,7 +801,8 @@ class _Tracer:
         index, found = len(self.points) - 1, []
         for kind, f in self.funcs.items():
             if _flips(p.values[kind], q.values[kind]):
-                found.append((kind, self.locate(f, p, q), f"test function {kind!r} changes sign"))
+                found.append((kind, self.locate(f, p, q, True, (p.values[kind], q.values[kind])),
+                              f"test function {kind!r} changes sign"))
         fold, det = _flips(p.fold, q.fold), _flips(p.det_sign, q.det_sign)
         dn, k = q.n_negative - p.n_negative, min(p.n_negative, q.n_negative)
         stab = None
@@ -701,6 +856,8 @@ class _Tracer:
         if self.points:
             self.detect(self.points[-1], p)
         self.points.append(p)
+        if self.series is not None and not abs(p.eta) <= self.reach:
+            self.series = None      # off its sheet for good: a return to |eta| <= reach is another
         if self.progress is not None:
             self.progress(len(self.points) - 1, p.eta, p.sigma)
 
@@ -716,7 +873,7 @@ class _Tracer:
                               f"reached |eta| = eta_max = {s.eta_max:g}"))
         for bound in s.sigma_bounds:
             if math.isfinite(bound) and (p.sigma - bound) * (q.sigma - bound) <= 0 and q.sigma != p.sigma:
-                loc = self.locate(lambda a, sg, b=bound: sg - b, p, q)
+                loc = self.locate(lambda a, sg, b=bound: sg - b, p, q, smooth=True)
                 if loc.a is not None:
                     cands.append((loc.theta, loc.a, loc.sigma, loc.eta,
                                   f"sigma reached the bound {bound:g} of sigma_bounds"))
@@ -725,8 +882,7 @@ class _Tracer:
                 return p, "left the eta/sigma box and the boundary point could not be solved"
             return None, None
         _, a, sigma, eta, reason = min(cands, key=lambda c: c[0])
-        tau = self.tangent(a, sigma, q.tau * self.weights)
-        return self.make_point(a, sigma, eta, tau), reason
+        return self.point(a, sigma, eta, q.tau * self.weights), reason
 
 
 # ============================================================================ driver
@@ -746,9 +902,47 @@ def _start(tr, sigma_c):
                          "there is no branch to trace in that range (widen sigma_bounds)")
     c_given = np.asarray(d.critical_vector(), float) if hasattr(d, "critical_vector") else None
 
+    if c_given is not None:          # the given vector, refined only to find sigma_c
+        (sigma_c, _, lam, ok), c = _null_pair(tr, sigma_c, c_given), c_given
+    else:
+        sigma_c, c, lam, ok = _critical_eigenvalue_zero(tr, sigma_c)
+    amp = float(tr.ell @ c)
+    if abs(amp) <= 1e-12 * np.linalg.norm(c) * np.linalg.norm(tr.ell):
+        raise ValueError("the critical vector has zero amplitude (amplitude_vector . c = 0): "
+                         "eta cannot parametrise the bifurcated branch")
+    c = c / amp
+    g0 = float(np.max(np.abs(np.asarray(d.gradient(zero, sigma_c), float))))
+    if not g0 <= tr.s.newton_tol * residual_scale(d):
+        raise ValueError(f"a = 0 is not an equilibrium at sigma_c = {sigma_c!r} "
+                         f"(max |gradient| = {g0:.3g}); trace_branch starts on the trivial branch")
+    if ok and isinstance(d, SeriesDiscretization):   # predictor and beta2 (eq. (bpp))
+        from .series import REACH_DELTA, branch_series
+        tr.series = branch_series(d)
+        tr.reach, beta2 = tr.series.validity(REACH_DELTA), tr.series.beta2
+        predictor = f"series predictor to |eta| = {tr.reach:.3g}, beta2 = {beta2:.6g}"
+    else:
+        beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
+        predictor = f"pitchfork predictor beta2 = {beta2:.6g}"
+    tr.weights = np.append(np.full(n, 1.0 / float(c @ c)), tr.s.sigma_weight)
+    p0 = tr.make_point(zero, sigma_c, 0.0, None,
+                       n_negative=_n_negative(tr.hess(zero, sigma_c), _ZERO_EIG_REL))
+    p0.fold = math.nan
+    msg = (f"branch point on the trivial branch at sigma_c = {sigma_c:.12g} "
+           f"({'refined on the discrete problem' if ok else 'NOT refined: iteration failed'}, "
+           f"critical eigenvalue {lam:.2e}); {predictor}")
+    return p0, c, beta2, msg, ok
+
+
+def _critical_eigenvalue_zero(tr, sigma_c):
+    """Secant iteration on the Hessian eigenvalue of ``H(0, sigma)`` nearest zero.
+
+    Returns ``(sigma_c, eigenvector, eigenvalue, converged)``.
+    """
+    zero = np.zeros(tr.n)
+
     def crit_eig(s):
         lam, vec = np.linalg.eigh(tr.hess(zero, s))
-        k = int(np.argmax(np.abs(c_given @ vec))) if c_given is not None else int(np.argmin(np.abs(lam)))
+        k = int(np.argmin(np.abs(lam)))
         return lam[k], vec[:, k]
 
     s0, s1 = sigma_c, sigma_c + 1e-6 * max(1.0, abs(sigma_c))
@@ -765,37 +959,53 @@ def _start(tr, sigma_c):
             break
     sigma_c = s1 if ok and math.isfinite(s1) else sigma_c
     lam, vec = crit_eig(sigma_c)
-    c = c_given if c_given is not None else vec
-    amp = float(tr.ell @ c)
-    if abs(amp) <= 1e-12 * np.linalg.norm(c) * np.linalg.norm(tr.ell):
-        raise ValueError("the critical vector has zero amplitude (amplitude_vector . c = 0): "
-                         "eta cannot parametrise the bifurcated branch")
-    c = c / amp
-    g0 = float(np.max(np.abs(np.asarray(d.gradient(zero, sigma_c), float))))
-    if not g0 <= tr.s.newton_tol * residual_scale(d):
-        raise ValueError(f"a = 0 is not an equilibrium at sigma_c = {sigma_c!r} "
-                         f"(max |gradient| = {g0:.3g}); trace_branch starts on the trivial branch")
-    beta2 = float(d.pitchfork().beta2) if hasattr(d, "pitchfork") else 0.0
-    tr.weights = np.append(np.full(n, 1.0 / float(c @ c)), tr.s.sigma_weight)
-    eigs = np.linalg.eigvalsh(tr.hess(zero, sigma_c))
-    thr = _ZERO_EIG_REL * max(1.0, float(np.max(np.abs(eigs))))
-    p0 = tr.make_point(zero, sigma_c, 0.0, None, n_negative=int(np.sum(eigs < -thr)))
-    p0.fold = math.nan
-    msg = (f"branch point on the trivial branch at sigma_c = {sigma_c:.12g} "
-           f"({'refined on the discrete problem' if ok else 'NOT refined: secant failed'}, "
-           f"critical eigenvalue {lam:.2e}); pitchfork predictor beta2 = {beta2:.6g}")
-    return p0, c, beta2, msg, ok
+    return sigma_c, vec, lam, ok
+
+
+def _null_pair(tr, sigma_c, c):
+    """Newton (:func:`galerkin_rod.newton.newton`, polished) on ``H(0, sigma) v = 0``,
+    ``c . v = c . c`` for ``z = (v, sigma)`` from ``(c, sigma_c)``.
+
+    The zero of the critical Hessian eigenvalue of the secant route, as the singular
+    point of the pencil ``H(0, sigma) = H_0 + sigma H_1`` (the energy is affine in
+    sigma, eq. (wtot)): ``H_1 v`` in the bordered Jacobian is a difference of two
+    Hessians, the residual ``H(0, sigma) v`` is evaluated exactly (tolerance 1e-13
+    of ``max |H| max |c|``, then polished).  Returns ``(sigma_c, v, Rayleigh quotient
+    of v, converged)``; unconverged, the guesses.
+    """
+    zero, n = np.zeros(tr.n), tr.n
+    c = np.array(c, dtype=float)
+    last = [sigma_c, tr.hess(zero, sigma_c)]
+    H1 = tr.hess(zero, sigma_c + 1.0) - last[1]
+
+    def hess(s):                          # H(0, s), the last one kept
+        if s != last[0]:
+            last[:] = [s, tr.hess(zero, s)]
+        return last[1]
+
+    row = np.append(c, 0.0)
+    tol = 1e-13 * float(np.abs(last[1]).max()) * float(np.abs(c).max())
+    z, *_ = newton(lambda z: np.append(hess(z[n]) @ z[:n], c @ z[:n] - c @ c),
+                   lambda z: bordered_matrix(hess(z[n]), H1 @ z[:n], row),
+                   np.append(c, sigma_c), tol, 20, polish=True)
+    if z is None:
+        return sigma_c, c, math.nan, False
+    v, s = z[:n], float(z[n])
+    return s, v, float(v @ hess(s) @ v / (v @ v)), True
 
 
 def _switch(tr, p0, c, beta2):
     """First point off the trivial branch at eta = +-ds0 (halved on failure)."""
     eta, last = tr.direction * tr.s.ds0, None
     while abs(eta) >= tr.s.ds_min:
-        res = tr.newton(eta * c, p0.sigma + 0.5 * beta2 * eta ** 2, eta)
+        if tr.series is not None and abs(eta) <= tr.reach:
+            res = tr.newton(tr.series.a(eta), tr.series.sigma(eta), eta)
+        else:
+            res = tr.newton(eta * c, p0.sigma + 0.5 * beta2 * eta ** 2, eta)
         if res.converged:
-            tau = tr.tangent(res.a, res.sigma, np.append(tr.direction * tr.ell, 0.0))
-            if tau is not None:
-                return tr.make_point(res.a, res.sigma, eta, tau, res.iterations), None
+            frame = tr.frame(res.a, res.sigma, np.append(tr.direction * tr.ell, 0.0))
+            if frame[1] is not None:
+                return tr.make_point(res.a, res.sigma, eta, frame, res.iterations), None
             last = "singular tangent system"
         else:
             last = res.reason
@@ -808,16 +1018,20 @@ def _correct(tr, p, prev, ds):
     s, n = tr.s, tr.n
     t = tr.unit(p.z - prev.z) if s.predictor == "secant" and prev is not None else p.tau
     row, z0 = t * tr.weights, p.z
-    z, _, reason, it, _ = bordered_newton(tr.d, z0 + ds * t, row, lambda z: row @ (z - z0) - ds,
-                                          tol=s.newton_tol, max_iter=s.newton_max_iter, polish=True)
+    z, _, reason, it, _ = bordered_newton(tr.d, tr.predict(p, t, ds), row,
+                                          lambda z: row @ (z - z0) - ds,
+                                          tol=s.newton_tol, max_iter=s.newton_max_iter,
+                                          policy=_FAIL_FAST if s.fail_fast else POLISHED,
+                                          solver=LU if s.fail_fast else DENSE)
     if z is None:
         return None, reason
-    tau = tr.tangent(z[:n], z[n], p.tau * tr.weights)
+    frame = tr.frame(z[:n], z[n], p.tau * tr.weights)
+    tau = frame[1]
     if tau is None:
         return None, "singular tangent"
     if tr.dot(tau, p.tau) < math.cos(s.max_tangent_angle):
         return None, "tangent turned by more than max_tangent_angle"
-    return tr.make_point(z[:n], z[n], tr.d.amplitude(z[:n]), tau, it), reason
+    return tr.make_point(z[:n], z[n], tr.d.amplitude(z[:n]), frame, it), reason
 
 
 def _step(tr, p, prev, ds):
@@ -931,8 +1145,7 @@ def _stop_event(tr, n_before, stop_at):
         if ev.kind in stop_at and ev.a is not None and np.isfinite(ev.eta):
             last = tr.points.pop()
             del tr.events[i + 1:]            # events past the stop point are not on the branch
-            tau = tr.tangent(ev.a, ev.sigma, last.tau * tr.weights)
-            tr.points.append(tr.make_point(ev.a, ev.sigma, ev.eta, tau))
+            tr.points.append(tr.point(ev.a, ev.sigma, ev.eta, last.tau * tr.weights))
             return (f"stopped at the {ev.kind!r} event (stop_at) at eta = {ev.eta:.12g}, "
                     f"sigma = {ev.sigma:.12g}")
     return None

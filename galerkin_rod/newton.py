@@ -33,7 +33,8 @@ The iteration (one text for every caller)
   each step at least halves the residual, and refreshed after a slower or a
   rejected step;
 * damping: a step that does not decrease ``max |F|`` (or whose residual
-  cannot be evaluated) is halved, up to 5 times; a stalled target either
+  cannot be evaluated) is halved, up to 5 times (only while the residual is
+  within ``damp_within`` times tol; farther it fails); a stalled target either
   takes the longest evaluable step (``accept_stalled``) or fails;
 * polish: after reaching ``tol`` up to ``polish_steps`` extra steps, kept
   while each does not increase the residual and continued while it halves it
@@ -132,12 +133,21 @@ class Policy:
     settled : a residual below ``settled * tol`` is not polished.
     accept_stalled : after ``MAX_HALVINGS`` rejected halvings take the longest evaluable
         step (True) or fail with ``"max_iter"`` (False).
+    polish_chord : the polish steps reuse the Jacobian of the step that reached tol (while
+        they halve the residual) also without ``chord``; the Newton steps and their count
+        are those of the fresh-Jacobian iteration.
+    damp_within : a rejected step is halved only while the residual is below
+        ``damp_within * tol``; farther, it ends the target (a continuation corrector: the
+        predictor lies outside Newton's basin, a shorter continuation step is cheaper than
+        damped steps; near tol, where rounding makes full steps non-monotone, it damps).
     """
 
     chord: bool = False
     polish_steps: int = 0
     settled: float = 0.0
     accept_stalled: bool = True
+    polish_chord: bool = False
+    damp_within: float = math.inf
 
 
 #: One target, a fresh Jacobian every step (the tracer, :func:`newton_equilibrium`).
@@ -440,7 +450,7 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 ok = False
             if ok:
                 halved = new < 0.5 * old
-                keep = policy.chord and halved
+                keep = halved and (policy.chord or (policy.polish_chord and new <= tol))
                 if keep and solver.updates:
                     g.jac = solver.update(g.jac, trial[k] - Z[t], rt - R[t])
                 Z[t], R[t], res[t] = trial[k], rt, new
@@ -453,6 +463,12 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 g.polish = policy.polish_steps          # polishing stalled: keep the state
             elif not g.fresh:
                 g.jac = g.step = None                   # rejected chord step: refresh
+            elif old > policy.damp_within * tol:        # rejected far from tol: no damping
+                if exc is not None:
+                    fail(t, "domain", _domain_reason(exc, g.it))
+                else:
+                    fail(t, "max_iter", f"the Newton step did not decrease the residual "
+                                        f"{old:.2e} (no damping above {policy.damp_within:g} tol)")
             else:                                       # rejected Newton step: halve it
                 if exc is not None:
                     g.error = g.error or exc
