@@ -40,6 +40,7 @@ from scipy.optimize import brentq
 
 from .analytic import critical_mode
 from .energy import EnergyDensity
+from .extrema import local_minimum
 from .params import Params, check_scalar
 
 __all__ = ["Orbit", "FirstIntegralRod", "FirstIntegralError"]
@@ -385,11 +386,12 @@ class FirstIntegralRod:
 
     def _orbit_min(self, orb, fn):
         """Minimum over the continuous orbit of fn(mu, p, q): node minimum, then
-        :func:`_local_minimum` on the trigonometric interpolant in the two neighbouring cells."""
+        :func:`galerkin_rod.extrema.local_minimum` on the trigonometric interpolant in the two
+        neighbouring cells."""
         vals = fn(orb.mu, orb.p, orb.q, orb.sigma)
         j = int(np.argmin(vals))
         dphi = _TWO_PI / self.n_nodes
-        return _local_minimum(lambda t: fn(*self.fields_at(orb, t), orb.sigma), orb.phi[j], dphi,
+        return local_minimum(lambda t: fn(*self.fields_at(orb, t), orb.sigma), orb.phi[j], dphi,
                               float(vals[j]))
 
     def profile(self, orb):
@@ -1032,7 +1034,35 @@ class FirstIntegralRod:
         f_df = lambda x: (lambda t: (t[1] - C, t[2]))(self._turning_q_and_partials(x, M, sigma))
         span = max(float(np.max(mu)) - m, 1e-12 * abs(m))
         x = self._newton_1d(f_df, m, m - 0.25 * span, m + 0.25 * span, scale=span)
-        return (m if x is None else x, M, float(sigma))
+        mu_min = m if x is None else x
+        self._seed_v(mu, p, mu_min, M, float(sigma))
+        return (mu_min, M, float(sigma))
+
+    def _seed_v(self, mu, p, mu_min, M, sigma):
+        """Start the next solve's pointwise Newton from the samples' own ``v = p / sin(phi)``
+        (interpolated onto this rod's nodes; near the turning points, where it is 0/0, from
+        the rest by periodic interpolation).  Near a uniform state a constant start can land
+        on another branch of the level set, one on which ellipticity fails."""
+        try:
+            mu_max = self.partner(mu_min, M, sigma)
+        except FirstIntegralError:
+            return
+        n = self.n_nodes
+        phi = _TWO_PI * (np.arange(n) + 0.5) / n
+        mbar, delta = 0.5 * (mu_min + mu_max), 0.5 * (mu_max - mu_min)
+        nodes, sin = mbar - delta * np.cos(phi), np.sin(phi)
+        halves = []
+        for side in (p > 0, p < 0):
+            if np.count_nonzero(side) < 4:
+                return
+            order = np.argsort(mu[side])
+            halves.append(np.interp(nodes, mu[side][order], p[side][order]))
+        v = np.where(phi < np.pi, halves[0], halves[1]) / sin
+        good = (np.abs(sin) > 0.3) & (v > 0)
+        if np.count_nonzero(good) < n // 4:
+            return
+        v = np.where(good, v, np.interp(phi, phi[good], v[good], period=_TWO_PI))
+        self._v_good = (v, delta, mu_max, self._saddle_last)
 
 
 class _SaddleChart:
@@ -1063,34 +1093,6 @@ class _SaddleChart:
     def scales(self, y):
         """Step scales: 1 for ``log g``, the magnitudes (at least 1e-3) of M and sigma."""
         return np.array([1.0] + [max(abs(v), 1e-3) for v in y[1:]])
-
-
-def _local_minimum(f, x0, h, f0, passes=3, points=17):
-    """Minimum of a smooth ``f`` (vectorised over x) in ``[x0 - h, x0 + h]``, ``f(x0) = f0``.
-
-    Each pass samples the bracket at ``points`` abscissae and keeps the two
-    cells around the best one (the bracket shrinks 8-fold); the last three
-    samples around the best give a parabola whose vertex is the answer.
-    Three passes leave a spacing of ``h / 4096``; the vertex's error is then
-    of the order of the third derivative times ``(h / 4096)^3``, at rounding
-    for the orbit's margins.  Replaces a scalar Brent search (25-30
-    single-point evaluations) by three vectorised ones.
-    """
-    lo, hi, best = x0 - h, x0 + h, f0
-    for _ in range(passes):
-        x = np.linspace(lo, hi, points)
-        y = np.asarray(f(x), dtype=float)
-        k = int(np.argmin(y))
-        best = min(best, float(y[k]))
-        k = min(max(k, 1), points - 2)
-        lo, hi = x[k - 1], x[k + 1]
-    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
-    curv = y0 - 2.0 * y1 + y2
-    if curv > 0:
-        vertex = y1 - (y2 - y0) ** 2 / (8.0 * curv)
-        if math.isfinite(vertex):
-            best = min(best, vertex)
-    return best
 
 
 def _is_quadratic_in_q(w, mu0, params):

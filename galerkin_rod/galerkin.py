@@ -45,6 +45,7 @@ from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
 from .energy import EnergyDensity
+from .extrema import local_minimum
 from .params import Params, check_int, check_scalar, check_vector
 
 __all__ = [
@@ -925,17 +926,16 @@ class GalerkinRod:
         Grid minimum on the quadrature grid, refined on the trigonometric
         interpolant (the modal fields are exact there) in the two neighbouring
         cells by the vectorised search of the orbit minima
-        (:func:`galerkin_rod.first_integrals._local_minimum`: :data:`_ORBIT_PASSES`
+        (:func:`galerkin_rod.extrema.local_minimum`: :data:`_ORBIT_PASSES`
         passes of :data:`_ORBIT_POINTS` abscissae and a parabola through the last three);
         a function constant on the grid (the straight state) is that constant.
         """
-        from .first_integrals import _local_minimum
         f = self._grid_fields(a)
         vals = fn(f.mu, f.mu_x, f.theta_x)
         j = int(np.argmin(vals))
         if vals[j] == vals.max():              # constant (the straight state): nothing to refine
             return float(vals[j])
-        return float(_local_minimum(self._point_fields_fn(a, fn), f.x[j], 1.0 / vals.size,
+        return float(local_minimum(self._point_fields_fn(a, fn), f.x[j], 1.0 / vals.size,
                                     float(vals[j]), passes=_ORBIT_PASSES,
                                     points=_ORBIT_POINTS))
 

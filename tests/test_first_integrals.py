@@ -181,12 +181,12 @@ def test_one_table_partials_match_the_generic_route():
 
 
 def test_local_minimum_against_a_closed_form():
-    from galerkin_rod.first_integrals import _local_minimum
+    from galerkin_rod.extrema import local_minimum
     # f = cosh(x - c) + k (x - c)^3: minimum value 1 at x = c for k = 0; with k the exact
     # minimum from the derivative's root (sinh t + 3 k t^2 = 0 near t = 0: t = 0)
     for c in (0.01, -0.0042, 0.0077):
         f = lambda x, c=c: np.cosh(x - c) + 0.5 * (x - c) ** 3
-        got = _local_minimum(f, 0.0, 0.0123, float(f(0.0)))
+        got = local_minimum(f, 0.0, 0.0123, float(f(0.0)))
         assert abs(got - 1.0) < 1e-14
 
 
