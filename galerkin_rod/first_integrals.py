@@ -745,6 +745,7 @@ class FirstIntegralRod:
                     nxt = np.full(k, np.nan)
                 orb.extra["next_step"] = nxt
                 orb.extra["sigma_floor"] = abs(float(nxt[2])) if k > 2 else 0.0
+                orb.extra["last_sigma_step"] = abs(float(dz[2])) if k > 2 else 0.0
                 orb.extra["iterations"] = it + 1
                 orb.extra["residual"] = r
                 orb.extra["last_step"] = step

@@ -489,13 +489,22 @@ def newton_floor(orbit):
     :data:`FIRST_INTEGRAL_NEWTON_TOL` or stagnates below 1e-8 at the noise
     floor of its quadratures; the root of its equations is then within about
     one such step, and its quadrature noise moves that root by as much
-    (recorded as ``orbit.extra["last_step"]``; the tolerance where absent).
+    (recorded as ``orbit.extra["last_step"]``; the tolerance where absent).  Where the
+    orbit records them, the sigma parts of the last step and of the step still to go
+    (``last_sigma_step``, ``sigma_floor``) are used instead of the largest component.
     The difference of two node counts does not see this floor: both solves
     follow the same Newton path.
     """
-    step = float(orbit.extra.get("last_step", FIRST_INTEGRAL_NEWTON_TOL))
+    scale = max(abs(float(orbit.sigma)), 1e-3)
+    if "last_sigma_step" in orbit.extra:
+        # the sigma part of the last step and of the step still to go (J^-1 r): at a noise
+        # floor the steps wander along directions that barely move sigma (thin orbits, whose
+        # rotation condition is nearly degenerate), so the largest component overstates
+        step = max(float(orbit.extra["last_sigma_step"]), float(orbit.extra["sigma_floor"])) / scale
+    else:
+        step = float(orbit.extra.get("last_step", FIRST_INTEGRAL_NEWTON_TOL))
     step = max(step if math.isfinite(step) else 1e-8, FIRST_INTEGRAL_NEWTON_TOL)
-    return 2.0 * step * max(abs(float(orbit.sigma)), 1e-3)
+    return 2.0 * step * scale
 
 
 def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
