@@ -323,6 +323,13 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
                             float(last.legendre_margin), len(pts) + (len(counts) - 1) * n_refined, details)
 
 
+def _limit_from(known):
+    """An :class:`EllipticityLimit` from ``metadata["continuum_end"]`` of another basis's branch."""
+    return EllipticityLimit(abs(known["eta"]), known["sigma"], known["eta_error"], known["sigma_error"],
+                            known["reason"], abs(known["last_smooth_eta"]), known["last_margin"], 0,
+                            {"reused_from": known.get("n_modes")})
+
+
 #: Legendre margins of the branch points tried, in order, as seeds of the continuum march
 #: (a margin of 0.3 leaves the march enough points to fit; 0.15 is the last resort).
 SEED_MARGINS = (0.3, 0.5, 0.15, 0.9)
@@ -341,7 +348,7 @@ def _seeds(branch, upto):
     return out
 
 
-def end_at_continuum(d, branch):
+def end_at_continuum(d, branch, known=None):
     """End ``branch`` (traced on the discretisation ``d``) at the continuum ellipticity limit.
 
     If the traced branch has a discrete ``ellipticity`` event (the N-mode
@@ -363,6 +370,11 @@ def end_at_continuum(d, branch):
     ``"unresolved"`` as well.  ``d`` must provide ``params``, ``surface`` and
     ``fields(a)`` (with ``mu``, ``mu_x``, ``theta_x``).
 
+    ``known`` (``metadata["continuum_end"]`` of the same branch on another
+    basis) is reused instead of located again when this branch's discrete
+    event lies beyond it along the branch; the continuum end is the same
+    whatever basis found it (``tests/test_branch_rod.py``).
+
     Returns
     -------
     Branch
@@ -379,7 +391,16 @@ def end_at_continuum(d, branch):
     disc_msg = (f"{label} loses strong ellipticity here (located to its bracket on the discrete "
                 f"problem); not a continuum event: see the continuum 'ellipticity' event")
     lim, failures, seed, by_sigma = None, [], None, False
-    for i in _seeds(branch, disc.index):
+    seeds = _seeds(branch, disc.index)
+    if known is not None and seeds and known.get("params") == list(d.params.as_tuple()):
+        i = seeds[0]
+        ds = np.diff(branch.sigma[i:disc.index + 1].tolist() + [disc.sigma])
+        by = ds.size > 0 and (np.all(ds < 0) or np.all(ds > 0))
+        beyond = (np.sign(disc.sigma - branch.sigma[i]) * (disc.sigma - known["sigma"]) >= 0 if by
+                  else abs(disc.eta) >= abs(known["eta"]))
+        if beyond:
+            lim, seed, by_sigma = _limit_from(known), i, by
+    for i in seeds if lim is None else ():
         f = d.fields(branch.solutions[i])
         sig = float(branch.sigma[i])
         try:
@@ -413,7 +434,11 @@ def end_at_continuum(d, branch):
     meta = dict(branch.metadata, continuum_end={
         "eta": eta_e, "sigma": lim.sigma, "eta_error": lim.eta_error, "sigma_error": lim.sigma_error,
         "last_smooth_eta": sign * lim.last_orbit_eta, "last_margin": lim.last_margin,
-        "first_integral_solves": lim.n_solves, "method": "continuum.ellipticity_limit"})
+        "first_integral_solves": lim.n_solves, "reason": lim.reason,
+        "params": list(d.params.as_tuple()),
+        "n_modes": lim.details.get("reused_from") or n_modes,
+        "method": ("continuum.ellipticity_limit" if lim.details.get("reused_from") is None else
+                   f"continuum.ellipticity_limit on the {lim.details['reused_from']}-mode basis, reused")})
     # order along the branch by the parameter the march prescribed: sigma, monotone from the
     # seed to the N-mode event (the branch may fold in eta before its end), else |eta|
     if by_sigma:
@@ -517,14 +542,15 @@ def cut_unresolved(d, branch):
 
 
 def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
-                           direction=+1, progress=None, **changes):
+                           direction=+1, progress=None, continuum_end=None, **changes):
     """The ``branch()`` of every discretisation: trace, then end at the continuum limit.
 
     Pseudo-arclength continuation (:func:`galerkin_rod.continuation.trace_branch`)
     on ``d`` with ``settings`` (``eta_max``, ``max_steps`` and ``changes``
     override it); the branch stops where its basis stops resolving it
     (:func:`cut_unresolved`), and with ``"ellipticity"`` in ``stop_at`` it ends
-    at the continuum limit (:func:`end_at_continuum`).  See :meth:`GalerkinRod.branch`.
+    at the continuum limit (:func:`end_at_continuum`; ``continuum_end``: a known one, see
+    there).  See :meth:`GalerkinRod.branch`.
     """
     from ._progress import continuation_progress
     from .analytic import _warn_no_bifurcation
@@ -541,7 +567,7 @@ def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at
         return br
     br = cut_unresolved(d, br)
     if br.status != "unresolved":
-        br = end_at_continuum(d, br)
+        br = end_at_continuum(d, br, continuum_end)
     if hasattr(d, "embed"):          # every point and the crease: their distance to the continuum
         from .resolution import branch_errors
         br = branch_errors(d, br, None)

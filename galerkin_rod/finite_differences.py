@@ -493,11 +493,11 @@ class FiniteDifferenceRod:
         return solve_equilibrium(self, eta, **kwargs)
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
-               direction=+1, progress=None, **changes):
+               direction=+1, progress=None, *, continuum_end=None, **changes):
         """Pseudo-arclength branch from sigma_c; see :meth:`GalerkinRod.branch`."""
         from .continuum import trace_to_continuum_end
         return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
-                                      progress, **changes)
+                                      progress, continuum_end=continuum_end, **changes)
 
     def newton_banded(self, a0, sigma0, eta, *, tol=1e-10, max_iter=25):
         """Solve ``gradient = 0``, ``amplitude = eta`` by Newton with banded bordered solves.

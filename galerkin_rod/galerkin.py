@@ -1153,7 +1153,7 @@ class GalerkinRod:
         return [q.with_error(errors) for q in out]
 
     def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
-               direction=+1, progress=None, **changes):
+               direction=+1, progress=None, *, continuum_end=None, **changes):
         """Trace the bifurcated branch from sigma_c by pseudo-arclength continuation.
 
         Parameters
@@ -1182,6 +1182,11 @@ class GalerkinRod:
         progress : bool or callable(step, eta, sigma), optional
             ``True``: a tqdm step counter on stderr (optional extra
             ``progress``); a callable is called after each accepted point.
+        continuum_end : dict, optional
+            ``metadata["continuum_end"]`` of this branch traced on another basis
+            (the continuum end does not depend on the basis): reused, not located
+            again, when this basis's own ellipticity event lies beyond it along
+            the branch (``gr.branch`` passes it from basis to basis as it climbs).
 
         Returns
         -------
@@ -1203,4 +1208,4 @@ class GalerkinRod:
             # twists: an overshooting step is rejected at once
             changes.setdefault("fail_fast", True)
         return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
-                                      progress, **changes)
+                                      progress, continuum_end=continuum_end, **changes)

@@ -165,7 +165,7 @@ class _FixedNErrors:
         return float(self.values[int(np.argmin(np.abs(self.etas - eta)))])
 
 
-def fixed_n_error(d, etas, sigmas, A=None):
+def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     """Continuum error bounds of sigma answers of the fixed basis ``d`` at ``etas``.
 
     :func:`estimate_error` of the pair ``(sigma_N, sigma_2N)``, i.e.
@@ -173,7 +173,9 @@ def fixed_n_error(d, etas, sigmas, A=None):
     twice as large.  With the N-mode states ``A`` (rows) and a basis that can
     ``embed`` them (its modes are nested), the 2N answers come from one batched
     Newton solve started from the embedded states; where that gives none, from
-    the 2N basis's own route at that amplitude.  ``inf`` where the larger basis has no
+    the 2N basis's own route at that amplitude (unless ``own_route`` is false: the branch
+    points, whose route from small amplitudes would find the other state at a folded
+    amplitude, and cost a march at 2N modes per point).  ``inf`` where the larger basis has no
     continuum state at that amplitude (Newton fails or ellipticity is lost).
     """
     from .continuation import newton_equilibria
@@ -193,7 +195,7 @@ def fixed_n_error(d, etas, sigmas, A=None):
                     ref[t] = res[t].sigma
     # where no embedded start led to an elliptic equilibrium (no states given, or a state far
     # from the 2N one), the 2N basis's own route decides whether one exists at that amplitude
-    for t in np.flatnonzero(~np.isfinite(ref)):
+    for t in np.flatnonzero(~np.isfinite(ref)) if own_route or A is None else ():
         try:
             ref[t] = fine._equilibrium(float(etas[t]), verify=False).sigma
         except EquilibriumError:
@@ -474,7 +476,11 @@ def _point_errors(rod, br):
     etas = np.array([br.eta[i] for i in order])
     keep = np.concatenate([[True], np.abs(np.diff(np.abs(etas))) > 0])   # strictly increasing
     order, etas = [i for i, k in zip(order, keep) if k], etas[keep]
-    errs[order] = fixed_n_error(rod, sign * np.abs(etas), br.sigma[order], br.solutions[order])
+    # a point whose embedded 2N Newton fails gets inf, not the 2N route from small amplitudes:
+    # near a fold in eta (the small-gamma branch) a prescribed amplitude is a singular constraint
+    # and that route would find the state on the other side of the fold
+    errs[order] = fixed_n_error(rod, sign * np.abs(etas), br.sigma[order], br.solutions[order],
+                                own_route=False)
     errs[[i for i in range(len(br)) if br.eta[i] == 0.0]] = 0.0     # the pitchfork: exact
     return errs
 
@@ -546,9 +552,12 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     if tol is None:
         return _with_errors(rod, br, None)
     tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
+    known = None
     for n in BRANCH_LEVELS:
         rod = GalerkinRod(params, n, surface=surface)
-        br = rod.branch(**(branch_kwargs or {}))        # carries its errors already
+        # carries its errors already; the continuum end found on a smaller basis is reused
+        br = rod.branch(**(branch_kwargs or {}), continuum_end=known)
+        known = br.metadata.get("continuum_end") or known
         out = _with_errors(rod, br, tol)
         margin = out.event_values.get("ellipticity", np.ones(len(out)))
         errs = np.asarray(out.metadata["sigma_error"], dtype=float)
