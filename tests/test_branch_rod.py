@@ -236,3 +236,24 @@ def test_gamma_1e4_branch_ends_at_the_continuum_limit_its_discrete_events_approa
     assert abs(a.eta - b_.eta) <= a.eta_error + b_.eta_error
     assert abs(a.sigma - b_.sigma) <= a.sigma_error + b_.sigma_error
     assert gaps[1] < 0.6 * gaps[0]          # 16 -> 32 modes: N^-1.8 predicts 0.29
+
+
+def test_gr_branch_reuses_a_continuum_end_only_where_the_larger_basis_agrees():
+    """gr.branch climbs bases; the continuum end found on the smaller basis is reused on the
+    larger one (said in metadata), and it is the end that basis finds by itself."""
+    import galerkin_rod as gr
+    from galerkin_rod import GalerkinRod, Params
+    p = Params(0.05, 0.5, 1e4)
+    b = gr.branch(p)
+    end = b.metadata["continuum_end"]
+    assert b.status == "completed" and b.metadata["n_modes"] > 24
+    assert "reused" in end["method"] and end["n_modes"] < b.metadata["n_modes"]
+    own = GalerkinRod(p, b.metadata["n_modes"]).branch().metadata["continuum_end"]
+    assert "reused" not in own["method"]
+    assert abs(own["eta"] - end["eta"]) <= own["eta_error"] + end["eta_error"]
+    assert abs(own["sigma"] - end["sigma"]) <= own["sigma_error"] + end["sigma_error"]
+    # a known end that the basis's own discrete event does not lie beyond is not reused
+    rod = GalerkinRod(p, 24)
+    fake = dict(end, eta=1.0, sigma=-1.0)
+    got = rod.branch(continuum_end=fake).metadata["continuum_end"]
+    assert "reused" not in got["method"] and abs(got["eta"] - end["eta"]) < 1e-8
