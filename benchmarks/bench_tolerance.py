@@ -290,8 +290,8 @@ def reference(p, etas):
 
 REFERENCE_KINDS = {
     "first-integral": "independent: the first-integral route (eqs. (M), (C))",
-    "galerkin-fallback": ("fallback: the first-integral route failed here (it does at gamma = "
-                          "1000 and at eps = 0.005, small gamma), so the reference is "
+    "galerkin-fallback": ("fallback: the first-integral route failed here (it does at "
+                          "eps = 0.005, small gamma), so the reference is "
                           f"resolved_equilibria at tol {REFERENCE_TOL:g} on up to "
                           f"{REFERENCE_MAX_N} modes: the library's own Galerkin route at a much "
                           "finer tolerance, not an independent one"),
@@ -490,8 +490,9 @@ def readme_section(res):
          "from the route named per case (`galerkin_rod.study.continuum_sigma`: the first-integral "
          "route at 1024 nodes; its bar: the difference from 512 nodes plus the Newton floor of "
          "the 1024-node solve, `study.newton_floor`). Where the first-integral route fails (at "
-         "gamma = 1000 and at eps = 0.005 with small gamma; its large-gamma form is being "
-         "reworked), the reference is the Galerkin fallback `resolved_equilibria` at tol "
+         "eps = 0.005 with small gamma, where the Galerkin guess's level lies past the uniform "
+         "state its orbits pass: `docs/continuum.md` section 3), the reference is the Galerkin "
+         "fallback `resolved_equilibria` at tol "
          f"{res['reference_fallback']['tol']:g} on up to {res['reference_fallback']['max_n']} "
          "modes: not independent of the library's basis, and it refuses near the end of the "
          "branch, where the rows then have no reference (coverage *n/a*). Each case says which "
