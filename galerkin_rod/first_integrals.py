@@ -36,11 +36,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .analytic import critical_mode
 from .energy import EnergyDensity
-from .extrema import local_minimum
+from .extrema import bracketed_root, local_minimum
 from .params import Params, check_scalar
 
 __all__ = ["Orbit", "FirstIntegralRod", "FirstIntegralError"]
@@ -1111,7 +1110,7 @@ def _root(f, a, b):
     fa, fb = f(a), f(b)
     if fa * fb > 0 or not (math.isfinite(fa) and math.isfinite(fb)):
         raise FirstIntegralError(f"no sign change of the level function in [{a!r}, {b!r}]")
-    return brentq(f, a, b, xtol=1e-15, rtol=1e-15)
+    return bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15)
 
 
 def _antiderivative(f, dphi):
@@ -1188,6 +1187,7 @@ def _locate_crease(rod, eta_lo, eta_hi, guess, xtol):
         cache[eta] = orb
         return orb.crease_margin
 
+    from scipy.optimize import brentq     # a validation locator: not on the branch's path
     eta = brentq(margin, eta_lo, eta_hi, xtol=xtol, rtol=1e-15)
     orb = cache.get(eta) or rod.solve(eta, guess)
     return eta, orb
