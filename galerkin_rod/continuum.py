@@ -336,13 +336,24 @@ SEED_MARGINS = (0.3, 0.5, 0.15, 0.9)
 
 
 def _seeds(branch, upto):
-    """Indices of branch points to seed the continuum march from, best first."""
+    """Indices of branch points to seed the continuum march from, best first.
+
+    Where the branch folds in eta before ``upto`` (the small-gamma case of
+    issue 10), only points at least two before the largest ``|eta|`` are
+    candidates: at and after the fold the Galerkin states are the least
+    resolved of the branch and a prescribed amplitude is a singular constraint,
+    and their first-integral solves fail (at a cost of 0.3 s each).
+    """
     margin = branch.event_values.get("ellipticity")
     if margin is None:
         return []
+    last = min(upto, len(branch) - 1)
+    eta = np.abs(np.asarray(branch.eta[:last + 1], dtype=float))
+    if last >= 2 and not np.all(np.diff(eta[1:]) > 0):
+        last = min(last, int(np.argmax(eta)) - 2)
     out = []
     for lo in SEED_MARGINS:
-        idx = [i for i in range(1, min(upto, len(branch) - 1) + 1) if margin[i] >= lo]
+        idx = [i for i in range(1, last + 1) if margin[i] >= lo]
         if idx and idx[-1] not in out:
             out.append(idx[-1])
     return out
