@@ -301,7 +301,6 @@ class FirstIntegralRod:
             if self._partner_ext is not None and self._partner_ext[0] == mu_max:
                 top = self._partner_ext[1]
             mu_ext = (ld(mu_min) + top) / 2 - (top - ld(mu_min)) / 2 * np.cos(phi).astype(ld)
-        w = self.w
         # initial v: from the linearisation, p^2 ~ -2 (d C/d mu)(mu - mu_min) / (d C / d(p^2))
         if v_guess is None:
             v_guess = self._v_last if self._v_last is not None else np.full(n, delta * _TWO_PI)
