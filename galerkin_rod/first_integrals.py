@@ -609,14 +609,23 @@ class FirstIntegralRod:
         and the equations ``T = 1``, ``oint theta' dx = 0`` (the amplitude is
         then an output: this parametrisation passes folds of the branch in eta).
 
+        Newton runs in one of two charts: ``(mu_min, M - M0(sigma), sigma)``
+        (:meth:`_unknown_scales`), or, where the orbit passes a uniform state,
+        ``(log of the level gap, M, sigma)`` (:meth:`_saddle_chart`; levels in
+        extended precision).  The converged orbit records ``extra["log_gap"]``
+        in the latter, and in both ``extra["sigma_floor"]`` (the sigma part of
+        the step still to go, ``J^-1 r``) and ``extra["last_sigma_step"]``.
+
         Parameters
         ----------
         eta : float or None
             Target amplitude; the Z2 symmetry maps eta to -eta, and this
             solver parametrises the branch with eta > 0.
-        guess : sequence of 3 floats
+        guess : sequence of 3 or 4 floats
             ``(mu_min, M, sigma)``, e.g. from :meth:`guess_from_fields` or
-            :meth:`guess_small_amplitude` (its sigma is ignored with ``sigma``).
+            :meth:`guess_small_amplitude`, or ``(mu_min, M, sigma, log_gap)``
+            from an orbit of the saddle chart.  With ``sigma`` prescribed the
+            guess keeps its offset ``M - M0`` from the straight state.
         sigma : float, optional
             Prescribed imbalance instead of an amplitude.
 
