@@ -6,6 +6,7 @@ import math
 import os
 import signal
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -35,6 +36,16 @@ def _ragged(p):
 def _exit_at_gamma_3(p):
     """Kills its worker process at gamma = 3 (os._exit skips every handler)."""
     if p.gamma == 3.0:
+        os._exit(3)
+    return p.eps * p.gamma
+
+
+def _exit_late_at_gamma_3(p):
+    """Kills its worker process at gamma = 3, after a second: by then the other worker has
+    finished the other chunks (without the wait, a fast machine can lose the pool before
+    any chunk has finished, and then nothing is left to keep)."""
+    if p.gamma == 3.0:
+        time.sleep(1.0)
         os._exit(3)
     return p.eps * p.gamma
 
@@ -193,7 +204,7 @@ def test_a_dying_process_worker_loses_only_its_own_point(function):
 def test_without_resubmission_finished_points_are_still_kept():
     g = {"eps": 0.1, "alpha": 0.2, "gamma": np.arange(1.0, 41.0)}
     with cf.ProcessPoolExecutor(2) as ex, pytest.warns(SweepWarning, match="lost"):
-        r = sweep(_exit_at_gamma_3, g, executor=ex, chunksize=5, resubmit=False)
+        r = sweep(_exit_late_at_gamma_3, g, executor=ex, chunksize=5, resubmit=False)
     lost = [e.index[0] for e in r.errors]
     assert 2 in lost and all(e.kind == "lost" for e in r.errors)
     assert len(lost) + int(np.isfinite(r.values).sum()) == 40     # each point kept or recorded
