@@ -17,3 +17,23 @@ def best_of(fn, repeat=3, budget=1.0, max_repeat=10):
         dt = time.perf_counter() - t
         best, spent, n = min(best, dt), spent + dt, n + 1
     return best, out
+
+
+def publish(path, res, plot, write_readme, readme_section, *, quick=False, for_figures=None,
+            **json_options):
+    """The end of a benchmark run: ``res`` to the JSON ``path`` (``json_options`` for
+    ``json.dump``), the figure beside it (``plot(res, png)``), the README section unless
+    ``quick``, and the section and the wall time on stdout.  ``for_figures`` maps the
+    stored JSON form to what the figure and the README read (default: the same)."""
+    import json
+    import os
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as fh:
+        json.dump(res, fh, **json_options)
+    res = res if for_figures is None else for_figures(res)
+    plot(res, os.path.splitext(path)[0] + ".png")
+    if not quick:
+        write_readme(res)
+    print(readme_section(res))
+    print(f"wrote {path} ({res['total_seconds']:.0f} s)")
+    return 0

@@ -645,15 +645,8 @@ def main(argv=None):
     t0 = time.perf_counter()
     res = measure(1 if a.quick else a.rounds, a.quick, a.recompute_reference, old)
     res["total_seconds"] = time.perf_counter() - t0
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(res, fh, indent=2)
-    plot(res, os.path.splitext(path)[0] + ".png")
-    if not a.quick:
-        write_readme(res)
-    print(readme_section(res))
-    print(f"wrote {path} ({res['total_seconds']:.0f} s)")
-    return 0
+    from _timing import publish
+    return publish(path, res, plot, write_readme, readme_section, quick=a.quick, indent=2)
 
 
 if __name__ == "__main__":

@@ -602,16 +602,10 @@ def main(argv=None):
     res = measure(a.quick)
     res["total_seconds"] = time.perf_counter() - t0
     res = _jsonable(res)
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(res, fh, indent=1, allow_nan=False)
-    res = _from_json(res)                 # the figure and the README read floats, not {"$float": ...}
-    plot(res, os.path.splitext(path)[0] + ".png")
-    if not a.quick:
-        write_readme(res)
-    print(readme_section(res))
-    print(f"wrote {path} ({res['total_seconds']:.0f} s)")
-    return 0
+    from _timing import publish
+    # the figure and the README read floats, not {"$float": ...}
+    return publish(path, res, plot, write_readme, readme_section, quick=a.quick,
+                   for_figures=_from_json, indent=1, allow_nan=False)
 
 
 if __name__ == "__main__":
