@@ -37,3 +37,17 @@ def publish(path, res, plot, write_readme, readme_section, *, quick=False, for_f
     print(readme_section(res))
     print(f"wrote {path} ({res['total_seconds']:.0f} s)")
     return 0
+
+
+def replace_readme_section(readme, begin, end, section):
+    """Put ``section`` (which starts with the ``begin`` marker and ends with the ``end`` one and
+    a newline) into the file ``readme`` in place of the old one, or append it."""
+    with open(readme) as fh:
+        text = fh.read()
+    b, e = text.find(begin), text.find(end)
+    if b >= 0 and e > b:
+        text = text[:b] + section + text[e + len(end) + 1:]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section
+    with open(readme, "w") as fh:
+        fh.write(text)

@@ -564,16 +564,8 @@ def readme_section(res):
 
 
 def write_readme(res):
-    with open(README) as fh:
-        text = fh.read()
-    sec = readme_section(res)
-    b, e = text.find(BEGIN), text.find(END)
-    if b >= 0 and e > b:
-        text = text[:b] + sec + text[e + len(END) + 1:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + sec
-    with open(README, "w") as fh:
-        fh.write(text)
+    from _timing import replace_readme_section
+    replace_readme_section(README, BEGIN, END, readme_section(res))
 
 
 def main(argv=None):
