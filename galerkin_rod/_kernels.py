@@ -19,12 +19,13 @@ import numpy as np
 def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
     """Matrix ``mu^E[r, 0] p^E[r, 1] q^E[r, 2]``, shape ``(len(E), mu.size)``.
 
-    ``mu``, ``p``, ``q``: 1-D arrays of one size; ``kmin <= 0 <= kmax`` bound
-    ``E[:, 0]``, ``pmax``, ``qmax`` bound ``E[:, 1]``, ``E[:, 2]``.  Power
-    tables by repeated multiplication, then three gathers.
+    ``mu``, ``p``, ``q``: 1-D arrays of one size and dtype (float64, or long double for
+    the extended-precision levels of the first integrals); ``kmin <= 0 <= kmax`` bound
+    ``E[:, 0]``, ``pmax``, ``qmax`` bound ``E[:, 1]``, ``E[:, 2]`` (``q`` is not read
+    when ``qmax`` is 0).  Power tables by repeated multiplication, then three gathers.
     """
     size = mu.size
-    table = np.empty((kmax - kmin + 1, size))
+    table = np.empty((kmax - kmin + 1, size), dtype=mu.dtype)
     table[-kmin] = 1.0
     if kmax > 0:
         table[1 - kmin] = mu
@@ -44,7 +45,7 @@ def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
 
 def powers(v, top):
     """``v^0 .. v^top`` of a 1-D array by repeated multiplication, shape ``(top + 1, v.size)``."""
-    pw = np.empty((top + 1, v.size))
+    pw = np.empty((top + 1, v.size), dtype=v.dtype)
     pw[0] = 1.0
     for i in range(1, top + 1):
         pw[i] = pw[i - 1] * v

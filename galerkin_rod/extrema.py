@@ -44,12 +44,13 @@ def local_minimum(f, x0, h, f0, passes=3, points=17):
     return best
 
 
-def bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15, maxiter=200):
+def bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15, maxiter=400):
     """Root of a continuous ``f`` in ``[a, b]`` with ``f(a) f(b) <= 0``.
 
     The Illinois variant of regula falsi (the value at a retained end is
-    halved, which makes it converge superlinearly, order ~1.44), with a bisection step whenever the bracket has not halved in
-    three steps.  Stops when the bracket is below ``2 (xtol + rtol |x|)`` or
+    halved, which makes it converge superlinearly, order ~1.44), with a
+    bisection step whenever the bracket has not halved in three steps (so at
+    least one halving every four steps).  Stops when the bracket is below ``2 (xtol + rtol |x|)`` or
     ``f`` is exactly 0.  Used instead of ``scipy.optimize.brentq`` on the hot
     path of the first integrals: importing ``scipy.optimize`` costs a fresh
     process about 90 ms, a tenth of a one-off ``branch()`` (issue 12, fixed
@@ -58,7 +59,8 @@ def bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15, maxiter=200):
     Raises
     ------
     ValueError
-        If ``f(a)`` and ``f(b)`` have the same sign or are not finite.
+        If ``f(a)`` and ``f(b)`` have the same sign or are not finite, or the
+        bracket is not below the tolerance after ``maxiter`` steps.
     """
     fa, fb = float(f(a)), float(f(b))
     if fa == 0.0:
@@ -90,4 +92,4 @@ def bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15, maxiter=200):
         width = min(width, new)
         if new <= 2.0 * (xtol + rtol * abs(b)):
             return b
-    return b
+    raise ValueError(f"no root to tolerance in [{a!r}, {b!r}] after {maxiter} steps")

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _kernels
 from .analytic import critical_mode
 from .energy import EnergyDensity
 from .extrema import bracketed_root, local_minimum
@@ -159,7 +160,7 @@ class FirstIntegralRod:
             ko = Eo[:, 2] == 0
             n = len(_ORBIT_Q0)
             rows = [0, 1, 2, 3, 4, 5]
-            self._orbit_exps = Eo[ko, :2]
+            self._orbit_exps = Eo[ko]
             self._orbit_coeffs = po.C[rows + [n + r for r in rows]][:, ko].astype(np.longdouble)
         self._v_last = None
         self._delta_last = None
@@ -250,21 +251,10 @@ class FirstIntegralRod:
         :meth:`turning_value`), for a density quadratic in q; with ``with_q`` also q of
         eq. (M), whose ``M - w_q`` cancels to 1e-6 of M at gamma = 1e4."""
         mu, p = mu.astype(np.longdouble), p.astype(np.longdouble)
-        k, i = self._orbit_exps[:, 0], self._orbit_exps[:, 1]
-        # power tables by repeated multiplication (pow in long double is slow), then gathers
-        kmin, kmax, imax = min(int(k.min()), 0), max(int(k.max()), 0), int(i.max())
-        mus = np.empty((kmax - kmin + 1, mu.size), np.longdouble)
-        mus[-kmin] = 1.0
-        for j in range(1, kmax + 1):
-            mus[-kmin + j] = mus[-kmin + j - 1] * mu
-        inv = 1.0 / mu
-        for j in range(1, -kmin + 1):
-            mus[-kmin - j] = mus[-kmin - j + 1] * inv
-        ps = np.empty((imax + 1, p.size), np.longdouble)
-        ps[0] = 1.0
-        for j in range(1, imax + 1):
-            ps[j] = ps[j - 1] * p
-        table = mus[k - kmin] * ps[i]
+        E = self._orbit_exps                   # q-free monomials: the q table is not needed
+        k = E[:, 0]
+        table = _kernels.monomials(E, min(int(k.min()), 0), max(int(k.max()), 0),
+                                   int(E[:, 1].max()), 0, mu, p, None)
         V = self._orbit_coeffs @ table
         w0, wq, wqq, wp, wpq, wpqq = V[:6] + np.longdouble(sigma) * V[6:]
         M = np.longdouble(M)
@@ -487,7 +477,7 @@ class FirstIntegralRod:
         level function (``w_mu = 0`` at ``p = 0``: a uniform state) and does not
         close into an orbit around this centre.  Steps grow by 1.5 while
         nothing happens and shrink by 4 where a bracket is ambiguous (two sign
-        changes within one step); roots are polished by Brent's method.
+        changes within one step); roots are polished by :func:`_root`.
 
         Raises
         ------
@@ -871,8 +861,8 @@ class FirstIntegralRod:
 
         ``mu_min`` is measured against the size of the orbit, ``mu0 - mu_min``
         (at gamma = 1e4, mu0 = 47 while the orbit spans 1e-3), ``m`` and
-        ``sigma`` against their magnitudes (at least 1e-3).  Measuring M from the straight state's value is what makes
-        large gamma solvable: at gamma = 1e4, M = 1019 and M0 differ in the
+        ``sigma`` against their magnitudes (at least 1e-3).  Measuring M from
+        the straight state's value is what makes large gamma solvable: at gamma = 1e4, M = 1019 and M0 differ in the
         fifth digit, and at fixed M a relative step of 1e-6 in M or in sigma
         moves the period by 3 %.
         """
@@ -1113,12 +1103,13 @@ def _is_quadratic_in_q(w, mu0, params):
 
 
 def _root(f, a, b):
-    """Brent's root of ``f`` in ``[a, b]``; FirstIntegralError if ``f`` does not change sign
-    there (e.g. a level at the rounding distance of the orbit centre)."""
-    fa, fb = f(a), f(b)
-    if fa * fb > 0 or not (math.isfinite(fa) and math.isfinite(fb)):
-        raise FirstIntegralError(f"no sign change of the level function in [{a!r}, {b!r}]")
-    return bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15)
+    """:func:`galerkin_rod.extrema.bracketed_root` of ``f`` in ``[a, b]``; FirstIntegralError
+    where ``f`` does not change sign there (e.g. a level at the rounding distance of the orbit
+    centre)."""
+    try:
+        return bracketed_root(f, a, b, xtol=1e-15, rtol=1e-15)
+    except ValueError as exc:
+        raise FirstIntegralError(f"the level function: {exc}") from None
 
 
 def _antiderivative(f, dphi):

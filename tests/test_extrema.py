@@ -46,3 +46,15 @@ def test_local_minimum_of_a_parabola_off_grid():
     f = lambda x: np.cos(x - 0.4)
     got = local_minimum(f, 3.0, 0.5, float(f(3.0)))
     assert got == pytest.approx(float(f(3.5)), abs=1e-12) and got >= -1.0
+
+
+def test_bracketed_root_that_cannot_converge_says_so():
+    with pytest.raises(ValueError, match="no root to tolerance"):
+        bracketed_root(lambda x: x ** 3 - 0.3, 0.0, 1.0, maxiter=2)
+
+
+def test_first_integral_root_refuses_tiny_values_of_one_sign():
+    """Values whose product underflows to 0 but which have one sign bracket nothing."""
+    from galerkin_rod.first_integrals import FirstIntegralError, _root
+    with pytest.raises(FirstIntegralError, match="do not bracket"):
+        _root(lambda x: 1e-200 * (1.0 + x * x), -1.0, 1.0)
