@@ -323,6 +323,14 @@ def ellipticity_limit(params, eta0, guess, *, n_nodes=(512, 768), m_stop=M_STOP,
                             float(last.legendre_margin), len(pts) + (len(counts) - 1) * n_refined, details)
 
 
+def _march_by_sigma(branch, i, disc):
+    """Whether the continuum march from branch point ``i`` prescribes sigma: where sigma is
+    monotone from there to the N-mode event ``disc`` (it passes a fold of the branch in eta
+    before the limit); else it prescribes eta."""
+    ds = np.diff(branch.sigma[i:disc.index + 1].tolist() + [disc.sigma])
+    return bool(ds.size > 0 and (np.all(ds < 0) or np.all(ds > 0)))
+
+
 def _limit_from(known):
     """An :class:`EllipticityLimit` from ``metadata["continuum_end"]`` of another basis's branch."""
     return EllipticityLimit(abs(known["eta"]), known["sigma"], known["eta_error"], known["sigma_error"],
@@ -405,8 +413,7 @@ def end_at_continuum(d, branch, known=None):
     seeds = _seeds(branch, disc.index)
     if known is not None and seeds and known.get("params") == list(d.params.as_tuple()):
         i = seeds[0]
-        ds = np.diff(branch.sigma[i:disc.index + 1].tolist() + [disc.sigma])
-        by = ds.size > 0 and (np.all(ds < 0) or np.all(ds > 0))
+        by = _march_by_sigma(branch, i, disc)
         beyond = (np.sign(disc.sigma - branch.sigma[i]) * (disc.sigma - known["sigma"]) >= 0 if by
                   else abs(disc.eta) >= abs(known["eta"]))
         if beyond:
@@ -415,10 +422,7 @@ def end_at_continuum(d, branch, known=None):
         f = d.fields(branch.solutions[i])
         sig = float(branch.sigma[i])
         try:
-            # prescribe sigma where it is monotone from the seed to the N-mode event (it
-            # passes a fold of the branch in eta before the limit), else eta
-            ds = np.diff(branch.sigma[i:disc.index + 1].tolist() + [disc.sigma])
-            by_sigma = ds.size > 0 and (np.all(ds < 0) or np.all(ds > 0))
+            by_sigma = _march_by_sigma(branch, i, disc)
             lim = ellipticity_limit(d.params, abs(float(branch.eta[i])),
                                     lambda fi, f=f, sig=sig: fi.guess_from_fields(
                                         f.mu, f.mu_x, f.theta_x, sig), surface=d.surface,
