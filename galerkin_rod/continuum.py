@@ -341,6 +341,14 @@ def _limit_from(known):
 #: Legendre margins of the branch points tried, in order, as seeds of the continuum march
 #: (a margin of 0.3 leaves the march enough points to fit; 0.15 is the last resort).
 SEED_MARGINS = (0.3, 0.5, 0.15, 0.9)
+#: A seed whose continuum error bound (``metadata["sigma_error"]``) exceeds this is tried only
+#: after the last point within it: a first-integral Newton from a state 2e-4 off in sigma took
+#: 17 iterations where one from a state 3e-8 off took 4 (small-gamma case of issue 10).
+SEED_ERROR = 1e-6
+
+
+#: ``Branch.metadata`` entries with one value per point (cut with the points).
+PER_POINT_METADATA = ("sigma_error", "modal_tail")
 
 
 def _seeds(branch, upto):
@@ -350,7 +358,10 @@ def _seeds(branch, upto):
     issue 10), only points at least two before the largest ``|eta|`` are
     candidates: at and after the fold the Galerkin states are the least
     resolved of the branch and a prescribed amplitude is a singular constraint,
-    and their first-integral solves fail (at a cost of 0.3 s each).
+    and their first-integral solves fail (at a cost of 0.3 s each).  Where the
+    branch carries its points' error bounds (``metadata["sigma_error"]``) and
+    the first choice by margin is not within :data:`SEED_ERROR`, the last
+    point within it goes first.
     """
     margin = branch.event_values.get("ellipticity")
     if margin is None:
@@ -364,6 +375,11 @@ def _seeds(branch, upto):
         idx = [i for i in range(1, last + 1) if margin[i] >= lo]
         if idx and idx[-1] not in out:
             out.append(idx[-1])
+    errs = branch.metadata.get("sigma_error")
+    if errs is not None and out and not errs[out[0]] <= SEED_ERROR:
+        good = [i for i in range(1, last + 1) if errs[i] <= SEED_ERROR and margin[i] >= SEED_MARGINS[2]]
+        if good:
+            out = [good[-1]] + [i for i in out if i != good[-1]]
     return out
 
 
@@ -481,6 +497,7 @@ def end_at_continuum(d, branch, known=None):
            f"{lim.eta_error:.1e}, sigma = {lim.sigma:.9f} +- {lim.sigma_error:.1e}")
     stop = Event("stop", eta_e, lim.sigma, why, cont.bracket, True, None, k - 1, False,
                  lim.eta_error, lim.sigma_error)
+    meta = {key: (v[:k] if key in PER_POINT_METADATA else v) for key, v in meta.items()}
     return Branch(branch.sigma[:k], branch.eta[:k], branch.solutions[:k], branch.n_negative[:k],
                   branch.stable[:k], {key: v[:k] for key, v in branch.event_values.items()},
                   events + [stop], meta, branch.status, why)
@@ -550,7 +567,7 @@ def cut_unresolved(d, branch):
     events = [e for e in branch.events if e.kind != "stop" and e.index < last]
     stop = Event("stop", branch.eta[last], branch.sigma[last], why,
                  (branch.eta[last], branch.eta[last]), False, branch.solutions[last], last)
-    meta = dict(branch.metadata, modal_tail=[float(t) for t in tails[:k]])
+    meta = dict(branch.metadata, modal_tail=[float(t) for t in tails[:k]], cut_by_basis=True)
     return Branch(branch.sigma[:k], branch.eta[:k], branch.solutions[:k], branch.n_negative[:k],
                   branch.stable[:k], {key: v[:k] for key, v in branch.event_values.items()},
                   events + [stop], meta, "unresolved", why)
@@ -581,9 +598,9 @@ def trace_to_continuum_end(d, eta_max=1.0, max_steps=200, settings=None, stop_at
     if not continuum:
         return br
     br = cut_unresolved(d, br)
-    if br.status != "unresolved":
-        br = end_at_continuum(d, br, continuum_end)
     if hasattr(d, "embed"):          # every point and the crease: their distance to the continuum
         from .resolution import branch_errors
-        br = branch_errors(d, br, None)
+        br = branch_errors(d, br, None)       # first: they choose the seed of the continuum end
+    if br.status != "unresolved":
+        br = end_at_continuum(d, br, continuum_end)
     return br

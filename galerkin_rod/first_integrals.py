@@ -161,7 +161,9 @@ class FirstIntegralRod:
             n = len(_ORBIT_Q0)
             rows = [0, 1, 2, 3, 4, 5]
             self._orbit_exps = Eo[ko]
-            self._orbit_coeffs = po.C[rows + [n + r for r in rows]][:, ko].astype(np.longdouble)
+            # the twelve rows are sparse (a dozen non-zero coefficients): a long-double matmul
+            # would cost 0.4 ms per evaluation, the sums of the non-zero terms 0.04 ms
+            self._orbit_terms = _sparse_rows(po.C[rows + [n + r for r in rows]][:, ko])
         self._v_last = None
         self._delta_last = None
         self._partner_last = None
@@ -255,8 +257,9 @@ class FirstIntegralRod:
         k = E[:, 0]
         table = _kernels.monomials(E, min(int(k.min()), 0), max(int(k.max()), 0),
                                    int(E[:, 1].max()), 0, mu, p, None)
-        V = self._orbit_coeffs @ table
-        w0, wq, wqq, wp, wpq, wpqq = V[:6] + np.longdouble(sigma) * V[6:]
+        V = [_sparse_row_sum(terms, table) for terms in self._orbit_terms]
+        sig = np.longdouble(sigma)
+        w0, wq, wqq, wp, wpq, wpqq = (V[r] + sig * V[6 + r] for r in range(6))
         M = np.longdouble(M)
         q = (M - wq) / wqq
         h = 0.5 * q
@@ -708,13 +711,19 @@ class FirstIntegralRod:
                 continue
             z_new = z + dz
             step = float(np.max(np.abs(dz) / scales(z_new)))
-            if not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol:
+            floor = 1e-9 if chart is None else self.SADDLE_RESIDUAL
+            # a Broyden step that does not halve the residual means a stale Jacobian: retry from
+            # z with a fresh one, unless in the saddle chart the residual is at its noise floor
+            # already (a difference Jacobian is noise there too, and its steps throw the iterate
+            # off: the solves cycled between the floor and residuals of 1e-3)
+            if (not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol
+                    and (chart is None or np.max(np.abs(r_new)) > floor)):
                 J, fresh = self._fd_jacobian(residual, z, r, scales), True      # stale: retry from z
                 continue
             J = J + np.outer((r_new - r) - J @ dz, dz) / float(dz @ dz)
             z, r, orb = z_new, r_new, orb_new
             stagnating = step < 1e-8 and step > 0.3 * prev
-            small_residual = np.max(np.abs(r)) < (1e-9 if chart is None else self.SADDLE_RESIDUAL)
+            small_residual = np.max(np.abs(r)) < floor
             # in the saddle chart the residual's noise floor (SADDLE_RESIDUAL) sets the steps'
             # floor too: a step below SADDLE_STEP with the residual under its floor is converged
             settled = chart is not None and step < self.SADDLE_STEP
@@ -1144,6 +1153,21 @@ def _spectral_eval(f, dphi, phi0):
         coef[-1] /= 2.0
     val = np.real(np.sum(coef * np.exp(1j * k * t * (_TWO_PI / (n * dphi)))))
     return mean * phi0 + val
+
+
+def _sparse_rows(C):
+    """Per row of ``C``: the ``(column, coefficient)`` pairs of its non-zero entries, the
+    coefficients in extended precision (for :func:`_sparse_row_sum`)."""
+    return [[(int(j), np.longdouble(C[i, j])) for j in np.flatnonzero(C[i])] for i in range(C.shape[0])]
+
+
+def _sparse_row_sum(terms, table):
+    """``sum_j c_j table[j]`` over the ``(j, c_j)`` of one row of :func:`_sparse_rows` (the
+    scalar 0 for an empty row)."""
+    out = np.longdouble(0.0)
+    for j, c in terms:
+        out = out + c * table[j]
+    return out
 
 
 def _trig_interp(samples, phi):

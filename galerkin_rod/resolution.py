@@ -536,6 +536,31 @@ def _crease_error(rod, br, fine):
     return ev, eta_err, sig_err
 
 
+def _predicted_errors(prev, margin, errs, n, n_next):
+    """Errors expected on the basis ``n_next`` at the points ``(margin, errs)`` of the basis
+    ``n``, from the geometric rate between ``prev = (n_prev, margins, errors)`` (an earlier
+    basis's branch, interpolated in the Legendre margin, which decreases along the branch to
+    its end) and this one: ``e_next = e (e / e_prev)^((n_next - n)/(n - n_prev))``.  ``inf``
+    where the rate is unknown (outside the earlier branch's margins, or no convergence seen)."""
+    out = np.full(len(errs), math.inf)
+    if prev is None:
+        return out
+    n_prev, m_prev, e_prev = prev
+    ok = np.isfinite(m_prev) & np.isfinite(e_prev) & (e_prev > 0)
+    if ok.sum() < 2:
+        return out
+    m_prev, e_prev = np.asarray(m_prev)[ok], np.asarray(e_prev)[ok]
+    order = np.argsort(m_prev)
+    m_prev, log_prev = m_prev[order], np.log(e_prev[order])
+    for i, (m, e) in enumerate(zip(margin, errs)):
+        if not (np.isfinite(e) and e > 0 and m_prev[0] <= m <= m_prev[-1]):
+            continue
+        ratio = e / math.exp(float(np.interp(m, m_prev, log_prev)))
+        if ratio < 1.0:
+            out[i] = e * ratio ** ((n_next - n) / (n - n_prev))
+    return out
+
+
 def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwargs=None):
     """A branch with the continuum error of every point and of the crease event.
 
@@ -547,23 +572,44 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     Legendre margin above :data:`SINGULAR_END_MARGIN` is resolved to ``tol``;
     ``metadata["tol"]`` records it and ``metadata["unresolved_points"]`` the
     points (near the singular end) whose bound exceeds it.
+
+    The climb skips what cannot pay: a basis whose branch stops before the
+    end because the basis does not resolve it (:func:`continuum.cut_unresolved`)
+    is followed by one at least twice as large, and once two bases have been
+    traced, the next one is traced only if the convergence rate measured
+    between them (:func:`_predicted_errors`, point by point at equal Legendre
+    margin) says it resolves every deciding point; otherwise the branch of
+    the last basis is returned with its bounds (the points above ``tol`` listed
+    in ``metadata["unresolved_points"]``; near the singular end the modal
+    series converges slowly, and a basis of 64 modes costs a second more for
+    bounds that still exceed ``tol``).
     """
     from .galerkin import GalerkinRod
     if tol is None:
         return _with_errors(rod, br, None)
     tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
-    known = None
-    for n in BRANCH_LEVELS:
+    known, prev, floor, out = None, None, 0, None
+    for k, n in enumerate(BRANCH_LEVELS):
+        if n < floor:
+            continue
         rod = GalerkinRod(params, n, surface=surface)
         # carries its errors already; the continuum end found on a smaller basis is reused
         br = rod.branch(**(branch_kwargs or {}), continuum_end=known)
         known = br.metadata.get("continuum_end") or known
         out = _with_errors(rod, br, tol)
-        margin = out.event_values.get("ellipticity", np.ones(len(out)))
+        margin = np.asarray(out.event_values.get("ellipticity", np.ones(len(out))), dtype=float)
         errs = np.asarray(out.metadata["sigma_error"], dtype=float)
         deciding = (margin > SINGULAR_END_MARGIN) & np.isfinite(margin)
         if np.all(errs[deciding] <= tol):
             return out
+        nxt = [m for m in BRANCH_LEVELS[k + 1:] if m >= floor]
+        if br.metadata.get("cut_by_basis"):
+            floor = 2 * n                   # the basis did not reach the end: double it
+        elif prev is not None and nxt:
+            todo = deciding & ~(errs <= tol)
+            if not np.all(_predicted_errors(prev, margin[todo], errs[todo], n, nxt[0]) <= tol):
+                return out
+        prev = (n, margin, errs)
     return out
 
 

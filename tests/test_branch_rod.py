@@ -257,3 +257,26 @@ def test_gr_branch_reuses_a_continuum_end_only_where_the_larger_basis_agrees():
     fake = dict(end, eta=1.0, sigma=-1.0)
     got = rod.branch(continuum_end=fake).metadata["continuum_end"]
     assert "reused" not in got["method"] and abs(got["eta"] - end["eta"]) < 1e-8
+
+
+def test_continuum_march_seeds_from_a_point_within_its_error_bound():
+    """continuum._seeds: the first choice by Legendre margin goes first unless its error bound
+    exceeds SEED_ERROR; then the last point within the bound leads (a poor seed costs the
+    first-integral Newton 17 iterations instead of 4)."""
+    from types import SimpleNamespace
+    from galerkin_rod.continuum import SEED_ERROR, _seeds
+
+    class Fake(SimpleNamespace):
+        def __len__(self):
+            return len(self.eta)
+
+    margin = np.array([1.0, 0.98, 0.95, 0.9, 0.8, 0.6, 0.45, 0.2])
+    eta = np.linspace(0.0, 0.1, 8)
+    good = [0.0, 1e-12, 1e-10, 1e-9, 1e-8, 1e-8, 1e-7, 1e-6]
+    br = Fake(eta=eta, event_values={"ellipticity": margin}, metadata={"sigma_error": good})
+    assert _seeds(br, 7)[0] == 6                      # margin 0.45 >= 0.3: the margin rule
+    bad = good[:4] + [1e-7, 3 * SEED_ERROR, 1e-4, 1e-3]
+    br = Fake(eta=eta, event_values={"ellipticity": margin}, metadata={"sigma_error": bad})
+    s = _seeds(br, 7)
+    assert s[0] == 4 and 6 in s                       # the last point within SEED_ERROR first
+    assert _seeds(Fake(eta=eta, event_values={"ellipticity": margin}, metadata={}), 7)[0] == 6

@@ -339,3 +339,40 @@ def test_a_tol_below_the_rounding_floor_of_a_large_gamma_problem_is_refused_at_o
     assert "up to 12 modes" in str(info.value)            # the first basis decides
     q = gr.equilibria(p, [6.08543e-05], tol=1e-8)[0]        # a tol above the floor: resolved
     assert 1e-10 < q.sigma_error <= 1e-8                     # the floor is part of the bound
+
+
+def test_predicted_errors_extrapolate_the_measured_geometric_rate():
+    """_predicted_errors against the closed form of geometric convergence e(N) = c rho^N: the
+    rate measured between two bases (interpolated in the Legendre margin) predicts the third."""
+    from galerkin_rod.resolution import _predicted_errors
+    margins = np.linspace(0.99, 0.6, 9)
+    rho = np.exp(-np.linspace(0.5, 0.2, 9))               # slower convergence towards the end
+    e24, e48 = 3.0 * rho ** 24, 3.0 * rho ** 48
+    # the earlier basis's points sit at other margins: interpolate (log-linear in the margin)
+    fine_m = np.linspace(0.99, 0.6, 33)
+    prev = (24, fine_m, 3.0 * np.exp(-np.interp(fine_m, margins[::-1], -np.log(rho)[::-1])) ** 24)
+    pred = _predicted_errors(prev, margins, e48, 48, 64)
+    np.testing.assert_allclose(pred, 3.0 * rho ** 64, rtol=0.05)
+    # unknown where the earlier basis has no point at that margin, or did not converge there
+    out = _predicted_errors((24, fine_m[:10], prev[2][:10]), margins, e48, 48, 64)
+    assert np.all(np.isinf(out[margins < fine_m[9]])) and np.all(np.isfinite(out[margins >= fine_m[9]]))
+    flat = (24, margins, 0.1 * e48)                       # the larger basis is no better
+    assert np.all(np.isinf(_predicted_errors(flat, margins, e48, 48, 64)))
+    assert np.all(np.isinf(_predicted_errors(None, margins, e48, 48, 64)))
+
+
+def test_the_climb_stops_where_a_larger_basis_cannot_reach_tol():
+    """Small-gamma case of issue 10: the 24- and 32-mode branches stop before the end (their
+    bases do not resolve it), the 48-mode one reaches it; the rate measured between 24 and 48
+    says 64 modes would not resolve the last stretch to tol either, so the climb stops at 48,
+    its end the same as the 64-mode branch's (within the bars), the unresolved points listed."""
+    p = gr.Params(0.02569733323132517, 0.05425634350052422, 0.10605214782806086)
+    br = gr.branch(p)
+    assert br.status == "completed" and br.metadata["n_modes"] == 48
+    errs = np.asarray(br.metadata["sigma_error"])
+    assert len(errs) == len(br) and br.metadata["unresolved_points"]
+    assert all(not errs[i] <= br.metadata["tol"] for i in br.metadata["unresolved_points"])
+    ref = GalerkinRod(p, 64).branch().metadata["continuum_end"]
+    end = br.metadata["continuum_end"]
+    assert abs(end["eta"] - ref["eta"]) <= end["eta_error"] + ref["eta_error"]
+    assert abs(end["sigma"] - ref["sigma"]) <= end["sigma_error"] + ref["sigma_error"]
