@@ -575,7 +575,7 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
 
     The climb skips what cannot pay: a basis whose branch stops before the
     end because the basis does not resolve it (:func:`continuum.cut_unresolved`)
-    is followed by one at least twice as large, and once two bases have been
+    is followed by one at least twice as large (or the largest), and once two bases have been
     traced, the next one is traced only if the convergence rate measured
     between them (:func:`_predicted_errors`, point by point at equal Legendre
     margin) says it resolves every deciding point; otherwise the branch of
@@ -604,7 +604,7 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
             return out
         nxt = [m for m in BRANCH_LEVELS[k + 1:] if m >= floor]
         if br.metadata.get("cut_by_basis"):
-            floor = 2 * n                   # the basis did not reach the end: double it
+            floor = min(2 * n, BRANCH_LEVELS[-1])     # it did not reach the end: double it
         elif prev is not None and nxt:
             todo = deciding & ~(errs <= tol)
             if not np.all(_predicted_errors(prev, margin[todo], errs[todo], n, nxt[0]) <= tol):
