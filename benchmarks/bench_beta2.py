@@ -21,7 +21,8 @@ import numpy as np
 from _timing import best_of
 
 from galerkin_rod import CANONICAL, GalerkinRod, pitchfork
-from galerkin_rod.finite_differences import FiniteDifferenceRod, richardson
+from galerkin_rod.finite_differences import richardson
+from galerkin_rod.rods import FiniteDifferenceRod
 
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 

@@ -79,7 +79,7 @@ from galerkin_rod._blas import single_threaded_blas  # noqa: E402
 from galerkin_rod.equilibrium import solve_equilibrium  # noqa: E402
 
 try:
-    from galerkin_rod.finite_differences import FiniteDifferenceRod
+    from galerkin_rod.rods import FiniteDifferenceRod
 except ImportError:  # pragma: no cover - the FD module is optional here
     FiniteDifferenceRod = None
 

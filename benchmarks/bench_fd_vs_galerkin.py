@@ -9,7 +9,7 @@ Branch (sigma at eta = 0.02, 0.05, 0.08, 0.10)
     * ``galerkin``: ``GalerkinRod(CANONICAL, N).equilibria(etas)``, the
       library default: the branch series at the pitchfork predicts the four
       amplitudes and one batched Newton corrects them
-      (:func:`galerkin_rod.series.series_equilibria`);
+      (:func:`galerkin_rod.equilibrium.series_equilibria`);
     * ``fd_dense``: ``FiniteDifferenceRod(CANONICAL, n)`` and
       :func:`galerkin_rod.equilibrium.march_equilibria` (pitchfork predictor,
       steps of <= 0.03 in eta, the protocol's dense bordered Newton: what the
@@ -57,8 +57,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from galerkin_rod import CANONICAL, ContinuationSettings, GalerkinRod, sigma_c, trace_branch  # noqa: E402
-from galerkin_rod.finite_differences import (FiniteDifferenceRod,  # noqa: E402
-                                             richardson)
+from galerkin_rod.finite_differences import richardson  # noqa: E402
+from galerkin_rod.rods import FiniteDifferenceRod  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 REPEAT = 3

@@ -28,7 +28,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from galerkin_rod import CANONICAL  # noqa: E402
-from galerkin_rod.galerkin import DEFAULT_N_MODES, GalerkinRod  # noqa: E402
+from galerkin_rod.galerkin import DEFAULT_N_MODES  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 TARGET_MS = 20.0

@@ -44,7 +44,8 @@ sys.path.insert(0, str(ROOT))
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.basis import fft_backend  # noqa: E402
 from galerkin_rod import galerkin as _galerkin  # noqa: E402
-from galerkin_rod.galerkin import BATCH_FFT_WORK, FFT_CROSSOVER_N, GalerkinRod  # noqa: E402
+from galerkin_rod.galerkin import BATCH_FFT_WORK, FFT_CROSSOVER_N  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 NS = [2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256]

@@ -1,13 +1,14 @@
 """galerkin_rod: verified numbers for the epithelial rod model of Favata et al.
 
-Layers (data flows one way)::
+Layers (every import runs downward; the table is :data:`galerkin_rod._layers.LAYERS`,
+checked by ``tests/test_import_graph.py``, described in ``docs/architecture.md``)::
 
-    params -> energy -> analytic, pitchfork (closed forms)
-                     -> basis, galerkin, first_integrals (discretizations / routes)
-                     -> reduction (Lyapunov-Schmidt), continuation, equilibrium, branch
-                     -> continuum (the end of the branch), resolution (tolerance -> basis)
-                     -> api (gr.equilibria, gr.branch: continuum answers for a tol)
-                     -> shapes, plotting, cli
+    leaves          params, problem (the Protocol), estimates, extrema, _kernels, _blas, ...
+    model           energy, analytic, pitchfork (closed forms), basis, shapes, branch, newton
+    discretisations galerkin, finite_differences, first_integrals
+    solvers         series, continuation, equilibrium, reduction, resolution, continuum
+    front door      rods (gr.GalerkinRod, gr.FiniteDifferenceRod), api (gr.equilibria, gr.branch)
+    apps            plotting, study, sweep, cli
 
 Equation labels in docstrings refer to the paper (``shared/paper.tex``).
 
@@ -24,9 +25,9 @@ import sys
 import types
 from typing import TYPE_CHECKING
 
+from ._version import __version__
 from .params import CANONICAL, EPS_MAX, Params, sigma_const_eq
 
-__version__ = "0.1.0"
 
 #: public name -> the module that defines it (imported on first access)
 _LAZY = {
@@ -35,7 +36,8 @@ _LAZY = {
                      "mu0", "mu0_approx", "sigma_c", "sigma_of_omega", "stiffnesses"), "analytic"),
     **dict.fromkeys(("Pitchfork", "pitchfork"), "pitchfork"),
     **dict.fromkeys(("FourierDirichletBasis", "LegendreDirichletBasis"), "basis"),
-    **dict.fromkeys(("GalerkinRod", "LargeProblemWarning"), "galerkin"),
+    **dict.fromkeys(("GalerkinRod", "FiniteDifferenceRod"), "rods"),
+    "LargeProblemWarning": "galerkin",
     **dict.fromkeys(("lyapunov_schmidt", "modal_pitchfork"), "reduction"),
     "Discretization": "problem",
     **dict.fromkeys(("ContinuationSettings", "newton_equilibrium", "trace_branch"),
@@ -53,9 +55,9 @@ __all__ = ["CANONICAL", "EPS_MAX", "Params", "sigma_const_eq", *_LAZY]
 
 #: the submodules, reachable as attributes (``gr.series``) as after an eager import
 _SUBMODULES = ("analytic", "api", "basis", "cli", "continuation", "continuum", "energy",
-               "equilibrium", "finite_differences", "first_integrals", "galerkin", "params",
-               "pitchfork", "plotting", "problem", "reduction", "resolution", "series", "shapes",
-               "study", "sweep")
+               "equilibrium", "estimates", "finite_differences", "first_integrals", "galerkin",
+               "params", "pitchfork", "plotting", "problem", "reduction", "resolution", "rods",
+               "series", "shapes", "study", "sweep")
 
 
 def __getattr__(name):
@@ -97,10 +99,11 @@ if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
     from .energy import EnergyDensity
     from .equilibrium import Equilibrium, EquilibriumError
     from .first_integrals import FirstIntegralRod
-    from .galerkin import GalerkinRod, LargeProblemWarning
+    from .galerkin import LargeProblemWarning
     from .pitchfork import Pitchfork, pitchfork
     from .problem import Discretization
     from .reduction import lyapunov_schmidt, modal_pitchfork
+    from .rods import FiniteDifferenceRod, GalerkinRod
     from .shapes import Shape, deformed_shape
     from .sweep import SweepResult, sweep
     from .api import branch, equilibria, equilibrium

@@ -9,9 +9,9 @@ distance to the continuum is reported all the same.
 """
 from __future__ import annotations
 
-from .params import Params
+from .params import Params, check_eta
 
-__all__ = ["equilibria", "equilibrium", "branch"]
+__all__ = ["equilibria", "equilibrium", "branch", "resolved_equilibria"]
 
 
 def _params(params):
@@ -51,20 +51,35 @@ def equilibria(params, etas, tol=None, *, n_modes=None, surface="truncated"):
         fixed-basis solution without a continuum solution behind it, or the
         Newton failure.
     """
-    from .resolution import DEFAULT_TOL, resolved_equilibria
+    from .resolution import DEFAULT_TOL
     params = _params(params)
     if n_modes is not None:
         if tol is not None:
             raise ValueError(f"tol = {tol!r} and n_modes = {n_modes!r} are exclusive: a tolerance "
                              "chooses the basis, n_modes fixes it")
-        from .galerkin import GalerkinRod
+        from .rods import GalerkinRod
         return GalerkinRod(params, n_modes, surface=surface).equilibria(etas)
     return resolved_equilibria(params, etas, DEFAULT_TOL if tol is None else tol, surface=surface)
 
 
+def resolved_equilibria(params, etas, tol=None, *, surface="truncated", max_n=None):
+    """Continuum equilibria at amplitudes ``etas``, each resolved to ``tol`` in sigma.
+
+    :func:`galerkin_rod.resolution.equilibria_to_tol` on the Galerkin bases
+    of ``params`` (:class:`~galerkin_rod.GalerkinRod`, :data:`~galerkin_rod.
+    resolution.LEVELS` up to ``max_n``, default
+    :data:`~galerkin_rod.resolution.MAX_N`); ``tol`` defaults to
+    :data:`~galerkin_rod.resolution.DEFAULT_TOL`.  See :func:`equilibria`.
+    """
+    from .resolution import DEFAULT_TOL, LEVELS, MAX_N, equilibria_to_tol
+    from .rods import GalerkinRod
+    rod = GalerkinRod(_params(params), LEVELS[0], surface=surface)
+    return equilibria_to_tol(rod, etas, DEFAULT_TOL if tol is None else tol,
+                             max_n=MAX_N if max_n is None else max_n)
+
+
 def equilibrium(params, eta, tol=None, *, n_modes=None, surface="truncated"):
     """One continuum equilibrium at amplitude ``eta``; see :func:`equilibria`."""
-    from .equilibrium import check_eta
     return equilibria(params, [check_eta(eta)], tol, n_modes=n_modes, surface=surface)[0]
 
 
@@ -72,7 +87,7 @@ def branch(params, tol=None, *, n_modes=None, surface="truncated", **kwargs):
     """The folded branch from sigma_c to its continuum end (loss of strong ellipticity).
 
     Traced by pseudo-arclength continuation on a Galerkin basis
-    (:meth:`galerkin_rod.galerkin.GalerkinRod.branch`, keywords ``kwargs``),
+    (:meth:`galerkin_rod.GalerkinRod.branch`, keywords ``kwargs``),
     ended at the continuum ellipticity limit with its error bars
     (:func:`galerkin_rod.continuum.end_at_continuum`).  With ``tol`` the basis
     is the smallest of :data:`galerkin_rod.resolution.LEVELS` whose branch
@@ -86,13 +101,15 @@ def branch(params, tol=None, *, n_modes=None, surface="truncated", **kwargs):
     -------
     Branch
     """
-    from .galerkin import GalerkinRod
-    from .resolution import DEFAULT_TOL, branch_errors
+    from .resolution import BRANCH_LEVELS, DEFAULT_TOL, branch_errors
+    from .rods import GalerkinRod
     params = _params(params)
     if n_modes is not None:
         if tol is not None:
             raise ValueError(f"tol = {tol!r} and n_modes = {n_modes!r} are exclusive: a tolerance "
                              "chooses the basis, n_modes fixes it")
         return GalerkinRod(params, n_modes, surface=surface).branch(**kwargs)
-    return branch_errors(None, None, DEFAULT_TOL if tol is None else tol, params=params,
+    # the first basis of the climb; branch_errors reaches the others by with_modes
+    rod = GalerkinRod(params, BRANCH_LEVELS[0], surface=surface)
+    return branch_errors(rod, None, DEFAULT_TOL if tol is None else tol, params=params,
                          surface=surface, branch_kwargs=kwargs)

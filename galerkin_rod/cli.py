@@ -14,7 +14,8 @@ import warnings
 
 import numpy as np
 
-from . import __version__, analytic
+from . import analytic
+from ._version import __version__
 from ._progress import progress_bar
 from .params import CANONICAL, Params, sigma_const_eq
 
@@ -226,7 +227,7 @@ def _paper_kras(p, state, out):
 
 
 def _paper_pitchfork(p, state, out):
-    from .galerkin import GalerkinRod
+    from .rods import GalerkinRod
     from .pitchfork import pitchfork
     rod = GalerkinRod(p)
     rows = [("modal Galerkin (n_modes = %d)" % rod.n_modes, rod.pitchfork()),
@@ -313,7 +314,7 @@ def _cmd_paper(args, out):
 
 def _trace(params, n_modes, surface, eta_max, max_steps, stop, progress=False, ds_max=0.01):
     """GalerkinRod(params, n_modes).branch(...) with an optional step counter on stderr."""
-    from .galerkin import GalerkinRod
+    from .rods import GalerkinRod
     rod = GalerkinRod(params, n_modes, surface=surface)
     # indeterminate: a branch ends at an event, eta_max or max_steps, unknown in advance
     bar = progress_bar(None, "branch", enable=None if progress else False, unit="step")

@@ -1206,7 +1206,7 @@ def _to_branch(tr, status, reason, sigma_c, beta2, c):
     values["fold"] = np.array([p.fold for p in pts], dtype=float)
     values["bifurcation"] = np.array([p.det_sign for p in pts], dtype=float)
     n_neg = np.array([p.n_negative for p in pts], dtype=np.int64)
-    from . import __version__
+    from ._version import __version__
     meta = {"params": getattr(d, "params", None), "n_modes": getattr(d, "n_modes", None),
             "surface": getattr(d, "surface", None), "size": tr.n,
             "discretization": type(d).__name__, "direction": tr.direction,

@@ -4,7 +4,7 @@ Works on any discretization of the protocol
 :class:`galerkin_rod.problem.Discretization` (:mod:`galerkin_rod.continuation`),
 which includes ``fields(a, x)``
 (returning ``mu``, ``mu_x``, ``theta``, ``theta_x`` on points ``x``), e.g.
-:class:`galerkin_rod.galerkin.GalerkinRod`.
+:class:`galerkin_rod.rods.GalerkinRod`.
 
 The amplitude is the paper's Lyapunov-Schmidt coordinate (decomposition
 (decomp)): ``eta = <u, u_c> / <u_c, u_c>`` with ``u = (mu - mu0, theta)`` and
@@ -17,10 +17,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .continuation import newton_equilibrium
-from .params import check_array, check_scalar
+from .continuation import newton_equilibria, newton_equilibrium
+from .params import check_array, check_eta, check_etas, check_scalar
+from .series import DEFAULT_ORDER, REACH_DELTA, branch_series
 
-__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria", "check_eta", "check_etas"]
+__all__ = ["Equilibrium", "EquilibriumError", "solve_equilibrium", "march_equilibria",
+           "series_equilibria", "check_eta", "check_etas"]
 
 
 class EquilibriumError(RuntimeError):
@@ -161,29 +163,6 @@ def solve_equilibrium(d, eta, *, step=0.03, tol=1e-10, max_iter=25):
     return march_equilibria(d, [check_eta(eta)], step=step, tol=tol, max_iter=max_iter)[0]
 
 
-def check_eta(eta):
-    """``eta`` as a float; ValueError for eta = 0 (the straight state, every sigma)."""
-    eta = check_scalar("eta", eta)
-    if eta == 0.0:
-        raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight state "
-                         "(a = 0) at every sigma; give eta != 0")
-    return eta
-
-
-def check_etas(etas):
-    """``etas`` as a 1-D float array; ValueError unless non-zero, of one sign, increasing in |eta|."""
-    etas = check_array("etas", np.atleast_1d(etas))
-    if etas.shape == (0,):
-        return etas
-    v = etas.tolist() if etas.ndim == 1 else [0.0]
-    sign = 1.0 if v[0] > 0.0 else -1.0 if v[0] < 0.0 else 0.0
-    # strictly monotone away from 0 from a non-zero first element: one sign, non-zero, |eta| up
-    if sign == 0.0 or any(sign * (b - a) <= 0.0 for a, b in zip(v, v[1:])):
-        raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
-                         "in |eta|")
-    return etas
-
-
 def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None, history=()):
     """Equilibria at the amplitudes ``etas`` (same sign, increasing |eta|) from one march.
 
@@ -263,3 +242,94 @@ def march_equilibria(d, etas, *, step=0.03, tol=1e-10, max_iter=25, newton=None,
     return out
 
 
+def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, polish_steps=1,
+                      series=None, reach_delta=REACH_DELTA, step=0.03):
+    """Equilibria at amplitudes ``etas``: series predictor, Newton corrector.
+
+    The branch series (:func:`galerkin_rod.series.branch_series`) predicts ``a(eta)``,
+    ``sigma(eta)`` at every requested amplitude within its reach
+    (:meth:`~galerkin_rod.series.BranchSeries.validity` with ``reach_delta``); those are corrected
+    together by the batched bordered Newton method at fixed eta
+    (:func:`galerkin_rod.continuation.newton_equilibria`), converged to
+    ``max |residual| <= tol``.  A correction larger than a tenth of the
+    predicted state is rejected (the prediction was not close to the
+    branch).  Amplitudes beyond the reach, or whose correction failed, are
+    marched (:func:`march_equilibria`) from the
+    last two converged ones (in steps at most twice their spacing), and if
+    that fails by the plain march through all of ``etas``, so this route
+    fails only where the march fails.
+
+    Parameters
+    ----------
+    d : GalerkinRod
+    etas : array_like
+        Non-zero amplitudes of one sign, strictly increasing in ``|eta|``.
+    order : int
+        Series order (ignored if ``series`` is given).
+    tol, max_iter : Newton tolerance and iteration limit.
+    polish_steps : int
+        Extra Newton steps after convergence (kept while they halve the
+        residual); a prediction already 1000 times below ``tol`` is returned
+        as it is.
+    series : BranchSeries, optional
+        Reuse a computed series.
+    reach_delta : float
+        Relative size of the last series term that bounds the reach.
+    step : float
+        Largest amplitude step of the march beyond the reach (as in
+        :func:`galerkin_rod.equilibrium.march_equilibria`).
+
+    Returns
+    -------
+    list of Equilibrium
+        ``iterations`` counts the Newton steps from the series prediction
+        (from the march predictor for marched amplitudes).
+
+    Raises
+    ------
+    EquilibriumError
+        If the march fails at some amplitude.
+    """
+    etas = check_etas(etas)
+    max_iter = int(check_scalar("max_iter", max_iter, lo=1))
+    polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
+    step = check_scalar("step", step, lo=0.0, lo_open=True)
+    ser = branch_series(d, order) if series is None else series
+    reach = ser.validity(reach_delta)
+    inside = np.abs(etas) <= reach
+    targets = etas[inside]
+    if not inside.all() and targets.size < 2:
+        # seed the march with two series points at the edge of the reach
+        sign = 1.0 if etas[0] > 0 else -1.0
+        seeds = sign * reach * np.array([0.9, 1.0])
+        targets = np.concatenate([targets, seeds[np.abs(seeds) > np.abs(targets[-1:]).max(initial=0)]])
+    A0 = ser.a(targets)
+    results = newton_equilibria(d, A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
+                                polish_steps=polish_steps) if targets.size else []
+    found = {}
+    ok = [i for i, res in enumerate(results) if res.converged]
+    if ok:                                        # corrections must be small against the state
+        corr = np.linalg.norm(np.array([results[i].a for i in ok]) - A0[ok], axis=1)
+        ok = [i for i, c in zip(ok, corr <= 0.1 * np.linalg.norm(A0[ok], axis=1)) if c]
+    for i in ok:
+        res = results[i]
+        found[float(targets[i])] = Equilibrium(res.sigma, res.eta, res.a, res.iterations,
+                                               res.residual, d)
+    out = [found.get(float(e)) for e in etas]
+    missing = [i for i, q in enumerate(out) if q is None]
+    if missing:
+        first = etas[missing[0]]
+        hist = [(q.eta, q.a, q.sigma) for q in sorted(found.values(), key=lambda q: abs(q.eta))
+                if abs(q.eta) < abs(first)][-2:]
+        # march on from the converged ones in steps no longer than twice their spacing; if that
+        # fails, the plain march from the pitchfork (so this is never less robust than it)
+        near = step if len(hist) < 2 else min(step, 2.0 * abs(hist[1][0] - hist[0][0]))
+        try:
+            marched = march_equilibria(d, etas[missing], step=near, tol=tol, max_iter=max_iter,
+                                       history=hist)
+        except EquilibriumError:          # the plain march through all requested amplitudes
+            full = march_equilibria(d, etas, step=step, tol=tol, max_iter=max_iter)
+            marched = [full[i] for i in missing]
+        for i, q in zip(missing, marched):
+            out[i] = q
+    return out

@@ -3,7 +3,7 @@ margins of an orbit or a modal state) and a bracketed root (the turning points o
 
 One text for the refinement of a grid minimum, used by the first-integral orbits
 (:meth:`galerkin_rod.first_integrals.FirstIntegralRod._orbit_min`) and the Galerkin fields
-(:meth:`galerkin_rod.galerkin.GalerkinRod._orbit_min`).
+(:meth:`galerkin_rod.galerkin.GalerkinDiscretization._orbit_min`).
 """
 from __future__ import annotations
 

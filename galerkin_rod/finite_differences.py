@@ -1,7 +1,7 @@
 """Finite-difference (midpoint-rule) discretization of the rod energy E(u, sigma).
 
 The discrete baseline for work-precision comparisons with
-:class:`galerkin_rod.galerkin.GalerkinRod`.  It follows the same
+:class:`galerkin_rod.rods.GalerkinRod`.  It follows the same
 discretization protocol (:class:`galerkin_rod.problem.Discretization`, plus
 :class:`~galerkin_rod.problem.SparseHessian`), so
 :func:`~galerkin_rod.continuation.trace_branch` and
@@ -64,13 +64,10 @@ import scipy.sparse.linalg
 from ._blas import single_threaded_blas
 from .analytic import critical_mode
 from .energy import EnergyDensity
-from .equilibrium import march_equilibria
 from .galerkin import RodFields, straight_state
-from .newton import Banded, Policy, bordered_newton, equilibrium_result
 from .params import Params, check_array, check_scalar, check_vector
-from .reduction import lyapunov_schmidt
 
-__all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order",
+__all__ = ["FiniteDifferenceDiscretization", "CriticalPoint", "richardson", "observed_order",
            "DENSE_PENCIL_MAX", "BANDS"]
 
 #: Pencils with at most this many unknowns are solved densely
@@ -80,10 +77,6 @@ __all__ = ["FiniteDifferenceRod", "CriticalPoint", "richardson", "observed_order
 DENSE_PENCIL_MAX = 256
 #: Half bandwidth of the Hessian in the interleaved ordering.
 BANDS = 3
-
-#: :meth:`FiniteDifferenceRod.newton_banded`: Keller bordering on the banded Hessian, one polish.
-_KELLER = Banded(BANDS)
-_ONE_POLISH = Policy(polish_steps=1)
 
 _FIRST = ((0,), (1,), (2,))
 _PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))
@@ -111,8 +104,12 @@ class CriticalPoint:
     method: str
 
 
-class FiniteDifferenceRod:
+class FiniteDifferenceDiscretization:
     """Midpoint-rule finite-difference potential of the rod, E_h(a, sigma) and derivatives.
+
+    The discretisation of :class:`galerkin_rod.FiniteDifferenceRod` (which adds
+    the front door: ``branch``, ``equilibria``, ``equilibrium``,
+    ``newton_banded``, ``pitchfork``).
 
     Parameters
     ----------
@@ -132,7 +129,7 @@ class FiniteDifferenceRod:
 
     Notes
     -----
-    ``mu0`` is that of :class:`~galerkin_rod.galerkin.GalerkinRod` (eq. (mu0)
+    ``mu0`` is that of :class:`~galerkin_rod.rods.GalerkinRod` (eq. (mu0)
     polished on ``d_1 w(mu, 0, 0)``), so ``a = 0`` is an equilibrium to
     rounding.  The amplitude (decomposition (decomp)) uses the trapezoid L2
     product on the nodes, ``<u, v>_h = h sum_j (xi_j xi'_j + theta_j theta'_j)``,
@@ -161,7 +158,8 @@ class FiniteDifferenceRod:
         self._B = np.array([[0.5, 0.0, 0.5, 0.0], [-hi, 0.0, hi, 0.0], [0.0, -hi, 0.0, hi]])
 
     def __repr__(self):
-        return f"FiniteDifferenceRod({self.params!r}, n_cells={self.n_cells}, surface={self.surface!r})"
+        return (f"{type(self).__name__}({self.params!r}, n_cells={self.n_cells}, "
+                f"surface={self.surface!r})")
 
     # -- nodal values and cell quantities ------------------------------------------
     def _check_a(self, a, name="a"):
@@ -412,29 +410,6 @@ class FiniteDifferenceRod:
         x = self.x[j]
         return float(c[2 * j + 1] / c[2 * j] * math.sin(2 * math.pi * x) / (1 - math.cos(2 * math.pi * x)))
 
-    @single_threaded_blas
-    def pitchfork(self):
-        """Lyapunov-Schmidt reduction of ``E_h`` at its own sigma_c (section 4).
-
-        :func:`galerkin_rod.reduction.lyapunov_schmidt` on the grid (sparse
-        Hessians, one sparse LU of the bordered eq. (vaa), O(n)): ``beta2``,
-        ``Psi``, ``Upsilon`` are those of the discrete branch, the continuum
-        values ``+ O(h^2)`` (``tests/test_finite_differences.py``), with
-        ``u_c`` the discrete null vector at amplitude 1.
-
-        Returns
-        -------
-        Pitchfork
-            ``source = "finite differences (discrete Lyapunov-Schmidt)"``;
-            ``details`` as there (``n_cells``, ``u_c``, ``u_tilde``, residuals).
-
-        Raises
-        ------
-        ValueError
-            If ``f_eta_beta = 0`` (no transversal crossing).
-        """
-        return lyapunov_schmidt(self, "finite differences (discrete Lyapunov-Schmidt)")
-
     # -- fields and events -------------------------------------------------------------
     def fields(self, a, x=None):
         """``mu``, ``mu'``, ``theta``, ``theta'`` at ``x`` by linear interpolation.
@@ -480,62 +455,6 @@ class FiniteDifferenceRod:
     def event_functions(self):
         """Test functions of the ``crease`` and ``ellipticity`` events (continuation protocol)."""
         return {"crease": self.crease_margin, "ellipticity": self.legendre_margin}
-
-    # -- equilibria and branches ---------------------------------------------------------
-    @single_threaded_blas
-    def equilibrium(self, eta, **kwargs):
-        """Equilibrium at amplitude ``eta`` by the protocol's dense solver.
-
-        See :func:`galerkin_rod.equilibrium.solve_equilibrium`; for large grids
-        :meth:`equilibria` (banded) is much faster.
-        """
-        from .equilibrium import solve_equilibrium
-        return solve_equilibrium(self, eta, **kwargs)
-
-    def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
-               direction=+1, progress=None, *, continuum_end=None, **changes):
-        """Pseudo-arclength branch from sigma_c; see :meth:`GalerkinRod.branch`."""
-        from .continuum import trace_to_continuum_end
-        return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
-                                      progress, continuum_end=continuum_end, **changes)
-
-    def newton_banded(self, a0, sigma0, eta, *, tol=1e-10, max_iter=25):
-        """Solve ``gradient = 0``, ``amplitude = eta`` by Newton with banded bordered solves.
-
-        The bordered system ``[[H, g_sigma], [l^T, 0]]`` is solved by block
-        elimination (Keller's bordering algorithm) with one banded LU of ``H``
-        per iteration, O(n); it is regular for ``eta != 0`` away from folds.
-        Same equations, tolerance, damping and result type as
-        :func:`galerkin_rod.continuation.newton_equilibrium` (one Newton,
-        :func:`galerkin_rod.newton.solve`, with the :class:`~galerkin_rod.newton.Banded`
-        strategy), plus one polishing step kept if it does not increase the residual.
-
-        Returns
-        -------
-        NewtonResult
-            ``a``, ``sigma`` are ``None`` unless it converged.
-        """
-        eta = check_scalar("eta", eta)
-        ell = self.amplitude_vector()
-        z0 = np.append(self._check_a(a0, "a0"), check_scalar("sigma0", sigma0))
-        out = bordered_newton(self, z0, np.append(ell, 0.0), lambda z: ell @ z[:-1] - eta, tol=tol,
-                              max_iter=max_iter, policy=_ONE_POLISH, solver=_KELLER)
-        return equilibrium_result(out, self.size, eta)
-
-    @single_threaded_blas
-    def equilibria(self, etas, *, step=0.03, tol=1e-10, max_iter=25, solver="banded"):
-        """Equilibria at several amplitudes from one march (see :func:`march_equilibria`).
-
-        ``solver="banded"`` uses :meth:`newton_banded` (O(n) per iteration),
-        ``"dense"`` the protocol's :func:`~galerkin_rod.continuation.newton_equilibrium`.
-        """
-        if solver not in ("banded", "dense"):
-            raise ValueError(f"solver = {solver!r} is not one of ('banded', 'dense')")
-        newton = None
-        if solver == "banded":
-            newton = lambda d, a0, s0, e, tol, max_iter: d.newton_banded(a0, s0, e, tol=tol,
-                                                                         max_iter=max_iter)
-        return march_equilibria(self, etas, step=step, tol=tol, max_iter=max_iter, newton=newton)
 
 
 def _band(rows, cols, vals, n):

@@ -25,8 +25,15 @@ crossover that ``transform="auto"`` uses.
 
 The straight state ``a = 0`` gives the pencil ``hessian(0, sigma) = H0 +
 sigma H1`` whose singular points are the critical imbalances of section 3:
-:meth:`GalerkinRod.sigma_c` (eq. (sigmac)) and :meth:`GalerkinRod.spectrum`
-(eqs. (omega) and (secsol)).  See ``docs/galerkin.md``.
+:meth:`GalerkinDiscretization.sigma_c` (eq. (sigmac)) and
+:meth:`GalerkinDiscretization.spectrum` (eqs. (omega) and (secsol)).  See
+``docs/galerkin.md``.
+
+This module is the discretisation only (layer "discretisations" of
+:mod:`galerkin_rod._layers`): the user-facing :class:`galerkin_rod.GalerkinRod`
+(:mod:`galerkin_rod.rods`) is :class:`GalerkinDiscretization` plus the front
+door (``branch``, ``equilibria``, ``series``, ``pitchfork``), which calls the
+solvers above this layer.
 """
 from __future__ import annotations
 
@@ -49,7 +56,7 @@ from .extrema import local_minimum
 from .params import Params, check_int, check_scalar, check_vector
 
 __all__ = [
-    "GalerkinRod",
+    "GalerkinDiscretization",
     "RodFields",
     "straight_state",
     "PencilSpectrum",
@@ -471,8 +478,13 @@ def _legendre_size(n):
     return 24 + 8 * n
 
 
-class GalerkinRod:
+class GalerkinDiscretization:
     """Modal (Fourier-Galerkin) potential of the rod, E(a, sigma) and derivatives.
+
+    The discretisation of :class:`galerkin_rod.GalerkinRod` (which adds the
+    front door: ``branch``, ``equilibria``, ``equilibrium``, ``series``,
+    ``pitchfork``); it satisfies :class:`galerkin_rod.problem.Discretization`
+    but for ``pitchfork`` (a solver: :func:`galerkin_rod.reduction.modal_pitchfork`).
 
     Parameters
     ----------
@@ -506,7 +518,7 @@ class GalerkinRod:
     LargeProblemWarning
         For ``n_modes > LARGE_N_MODES`` (512): the work takes long.
     galerkin_rod.analytic.NoBifurcationWarning
-        From :meth:`branch` when ``sigma_c >= 1``.
+        From ``GalerkinRod.branch`` when ``sigma_c >= 1``.
 
     Notes
     -----
@@ -546,8 +558,8 @@ class GalerkinRod:
         self._series = {}
 
     def __repr__(self):
-        return (f"GalerkinRod({self.params!r}, n_modes={self.n_modes}, surface={self.surface!r}, "
-                f"transform={self.transform!r})")
+        return (f"{type(self).__name__}({self.params!r}, n_modes={self.n_modes}, "
+                f"surface={self.surface!r}, transform={self.transform!r})")
 
     # -- fields --------------------------------------------------------------
     def _check_a(self, a, name="a"):
@@ -900,14 +912,7 @@ class GalerkinRod:
         sp = out[0]
         return PencilSpectrum(sp.sigma, sp.family, sp.parity, sp.modes, sp.basis, err, ok, reason)
 
-    @single_threaded_blas
-    def pitchfork(self):
-        """Lyapunov-Schmidt coefficients at sigma_c; see
-        :func:`galerkin_rod.reduction.modal_pitchfork`."""
-        from .reduction import modal_pitchfork
-        return modal_pitchfork(self)
-
-    # -- events, equilibria and the branch ----------------------------------------------
+    # -- events --------------------------------------------------------------------------
     def _grid_fields(self, a):
         """``fields(a)`` on the quadrature grid, cached for the last state (the basis
         matrices of the quadrature operators: no Vandermonde matrix is formed per call)."""
@@ -973,6 +978,19 @@ class GalerkinRod:
         """
         return self._orbit_min(a, lambda mu, p, q: self.density.legendre_margin(mu, p, q, sigma))
 
+    def with_modes(self, n_modes):
+        """The same discretisation with ``n_modes`` modes (:class:`~galerkin_rod.problem.NestedDiscretization`).
+
+        Same class, ``params`` and ``surface``, default ``transform`` and
+        ``n_quad``; this rod itself when ``n_modes == self.n_modes``.  How the
+        solvers reach the basis twice as large (the 2N error checks) and climb
+        the levels of a tolerance without naming a class: a
+        :class:`galerkin_rod.GalerkinRod` yields a ``GalerkinRod``.
+        """
+        if int(n_modes) == self.n_modes:
+            return self
+        return type(self)(self.params, n_modes, surface=self.surface)
+
     def embed(self, a, n_modes):
         """The state ``a`` in the basis of ``n_modes >= self.n_modes`` modes (the modes are nested).
 
@@ -1030,182 +1048,3 @@ class GalerkinRod:
     def event_functions(self):
         """Test functions of the ``crease`` and ``ellipticity`` events (continuation protocol)."""
         return {"crease": self.crease_margin, "ellipticity": self.legendre_margin}
-
-    def series(self, order=None):
-        """Taylor series of the bifurcated branch at the pitchfork (cached per order).
-
-        See :func:`galerkin_rod.series.branch_series`; ``order`` defaults to
-        :data:`galerkin_rod.series.DEFAULT_ORDER`.
-
-        Returns
-        -------
-        BranchSeries
-        """
-        from .series import DEFAULT_ORDER, branch_series
-        order = DEFAULT_ORDER if order is None else int(check_scalar("order", order, lo=3))
-        ser = self._series.get(order)
-        if ser is None:
-            ser = self._series[order] = branch_series(self, order)
-        return ser
-
-    @single_threaded_blas
-    def equilibrium(self, eta, method="series", check=True, **kwargs):
-        """Equilibrium on the bifurcated branch at the Lyapunov-Schmidt amplitude ``eta``.
-
-        ``eta = <u, u_c> / <u_c, u_c>`` with ``u = (mu - mu0, theta)`` and
-        ``u_c = (sin 2 pi x, kappa (1 - cos 2 pi x))``.  See :meth:`equilibria`.
-
-        Returns
-        -------
-        Equilibrium
-            ``sigma``, ``eta``, ``a`` and ``mu(x)``, ``theta(x)`` on any grid;
-            ``sigma_error`` (computed on first access) bounds its distance
-            from the continuum answer.
-
-        Raises
-        ------
-        EquilibriumError
-            If Newton fails, or (``check=True``) the solution is not a
-            continuum state (status and reason attached).
-        """
-        from .equilibrium import check_eta
-        return self.equilibria([check_eta(eta)], method=method, check=check, **kwargs)[0]
-
-    def _equilibrium(self, eta, verify=True, **kwargs):
-        """:meth:`equilibrium` with ``check=True``; ``verify`` as in :meth:`_equilibria`."""
-        from .equilibrium import check_eta
-        return self._equilibria([check_eta(eta)], "series", True, verify, **kwargs)[0]
-
-    @single_threaded_blas
-    def equilibria(self, etas, method="series", check=True, **kwargs):
-        """Equilibria of this N-mode problem at several amplitudes (one sign, increasing |eta|).
-
-        These are answers of the discrete problem; each carries
-        ``sigma_error``, its distance from the continuum answer, computed on
-        first access from a basis twice as large
-        (:func:`galerkin_rod.resolution.fixed_n_error`).  For continuum answers
-        to a tolerance, with the basis chosen per amplitude, use
-        :func:`galerkin_rod.equilibria` (``tol=...``).
-
-        Parameters
-        ----------
-        etas : array_like
-        method : {"series", "march"}
-            ``"series"`` (default): Newton corrections of the branch series
-            (:meth:`series`), all amplitudes in one batch, marching only
-            beyond the reach of the series
-            (:func:`galerkin_rod.series.series_equilibria`; keywords
-            ``order``, ``tol``, ``max_iter``, ``polish_steps``, ``step``).
-            ``"march"``: one amplitude march from the pitchfork
-            (:func:`galerkin_rod.equilibrium.march_equilibria`; keywords
-            ``step``, ``tol``, ``max_iter``).  Both return converged
-            solutions of the same discrete problem.  ``tol`` here is the
-            Newton tolerance on the gradient of this problem.
-        check : bool
-            Refuse (raise :class:`EquilibriumError`) a solution with no
-            continuum solution behind it: status ``"not_elliptic"`` where
-            strong ellipticity fails somewhere on the rod
-            (:func:`galerkin_rod.resolution.check_continuum`), ``"no_continuum"``
-            where the basis twice as large has no strongly elliptic equilibrium
-            next to it (past the continuum end of the branch, where the N-mode
-            problem can still be elliptic).  ``False`` keeps such discrete
-            solutions (studies of the discrete problem).
-
-        Returns
-        -------
-        list of Equilibrium
-        """
-        if not isinstance(check, bool):
-            raise TypeError(f"check = {check!r} must be a bool")
-        return self._equilibria(etas, method, check, check, **kwargs)
-
-    def _equilibria(self, etas, method, check, verify, **kwargs):
-        """:meth:`equilibria`; ``verify`` adds the existence check on the basis twice as large."""
-        from .equilibrium import EquilibriumError
-        from .resolution import _FixedNErrors, check_continuum
-        if method == "series":
-            from .series import series_equilibria
-            order = kwargs.pop("order", None)
-            out = series_equilibria(self, etas, series=self.series(order), **kwargs)
-        elif method == "march":
-            from .equilibrium import march_equilibria
-            out = march_equilibria(self, etas, **kwargs)
-        else:
-            raise ValueError(f"method = {method!r} is not one of ('series', 'march')")
-        if check:
-            check_continuum(self, out)
-        errors = _FixedNErrors(self, [q.eta for q in out], [q.sigma for q in out],
-                               np.array([q.a for q in out]))
-        if verify and out:
-            # a state of this basis with no strongly elliptic equilibrium of the basis twice as
-            # large next to it has no continuum solution behind it (e.g. past the continuum end,
-            # where the N-mode problem is still elliptic): refuse it
-            bad = [q for q in out if not math.isfinite(errors(q.eta))]
-            if bad:
-                q = bad[0]
-                why = (f"the {2 * self.n_modes}-mode problem has no strongly elliptic equilibrium "
-                       f"next to this state")
-                raise EquilibriumError(
-                    f"the {self.n_modes}-mode equilibrium at eta = {q.eta:.10g} (sigma = "
-                    f"{q.sigma:.10g}) has no continuum solution behind it: {why} (past the "
-                    "continuum end of the branch, or a basis too small to resolve it)",
-                    "no_continuum", why, q.eta)
-        return [q.with_error(errors) for q in out]
-
-    def branch(self, eta_max=1.0, max_steps=200, settings=None, stop_at=("ellipticity",),
-               direction=+1, progress=None, *, continuum_end=None, **changes):
-        """Trace the bifurcated branch from sigma_c by pseudo-arclength continuation.
-
-        Parameters
-        ----------
-        eta_max : float
-            Stop at ``|eta| = eta_max`` (located exactly).
-        max_steps : int
-            Maximum number of continuation steps.
-        settings : ContinuationSettings, optional
-            Full settings; ``eta_max``, ``max_steps`` and any ``changes``
-            (field names of :class:`~galerkin_rod.continuation.ContinuationSettings`)
-            override it.
-        stop_at : str or tuple of str
-            Event kinds that end the branch (default: the ``ellipticity``
-            event, past which the continuum problem is ill-posed); a single
-            string is one kind.  With ``"ellipticity"`` the branch ends at the
-            *continuum* limit, located by
-            :func:`galerkin_rod.continuum.end_at_continuum` (an event with
-            ``discrete=False`` and error bars); the N-mode problem's own event
-            is kept with ``discrete=True``.  Use ``()`` to continue the
-            discrete problem beyond it.  Without ``settings``, a trace that
-            stops at ``"ellipticity"`` rejects an overshooting step at once
-            (``fail_fast=True``; a ``changes`` entry overrides it).
-        direction : {+1, -1}
-            Half-branch (sign of eta).
-        progress : bool or callable(step, eta, sigma), optional
-            ``True``: a tqdm step counter on stderr (optional extra
-            ``progress``); a callable is called after each accepted point.
-        continuum_end : dict, optional
-            ``metadata["continuum_end"]`` of this branch traced on another basis
-            (the continuum end does not depend on the basis): reused, not located
-            again, when this basis's own ellipticity event lies beyond it along
-            the branch (``gr.branch`` passes it from basis to basis as it climbs).
-
-        Returns
-        -------
-        Branch
-            Events ``bifurcation``, ``crease``, ``ellipticity``, ``fold``,
-            ``stability``, ``stop``; ``status`` ``"completed"`` or why it was
-            cut short; see :func:`galerkin_rod.continuation.trace_branch`.
-
-        Warns
-        -----
-        galerkin_rod.analytic.NoBifurcationWarning
-            If ``sigma_c >= 1``: no tissue with non-negative tensions reaches
-            this branch.
-        """
-        from .continuum import trace_to_continuum_end
-        stops = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
-        if settings is None and "ellipticity" in stops:
-            # the trace ends at the first loss of ellipticity, before the discrete branch
-            # twists: an overshooting step is rejected at once
-            changes.setdefault("fail_fast", True)
-        return trace_to_continuum_end(self, eta_max, max_steps, settings, stop_at, direction,
-                                      progress, continuum_end=continuum_end, **changes)

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Params", "CANONICAL", "EPS_MAX", "sigma_const_eq", "check_scalar", "check_array",
-           "check_vector", "check_int", "check_flag"]
+           "check_vector", "check_int", "check_flag", "check_eta", "check_etas"]
 
 #: Largest admissible ``eps = h / ell``.  The rod energy eq. (wtot) is the expansion of
 #: the strip's energy for a thin strip (terms up to ``eps^3``, section 2.3); at
@@ -277,3 +277,26 @@ class Params:
 
 #: The paper's worked example (section 4.1): eps = 0.1, alpha = 0.2, gamma = 5.
 CANONICAL = Params(0.1, 0.2, 5.0)
+
+
+def check_eta(eta):
+    """``eta`` as a float; ValueError for eta = 0 (the straight state, every sigma)."""
+    eta = check_scalar("eta", eta)
+    if eta == 0.0:
+        raise ValueError("eta = 0.0 is outside the allowed range: eta = 0 is the straight state "
+                         "(a = 0) at every sigma; give eta != 0")
+    return eta
+
+
+def check_etas(etas):
+    """``etas`` as a 1-D float array; ValueError unless non-zero, of one sign, increasing in |eta|."""
+    etas = check_array("etas", np.atleast_1d(etas))
+    if etas.shape == (0,):
+        return etas
+    v = etas.tolist() if etas.ndim == 1 else [0.0]
+    sign = 1.0 if v[0] > 0.0 else -1.0 if v[0] < 0.0 else 0.0
+    # strictly monotone away from 0 from a non-zero first element: one sign, non-zero, |eta| up
+    if sign == 0.0 or any(sign * (b - a) <= 0.0 for a, b in zip(v, v[1:])):
+        raise ValueError(f"etas = {etas!r} must be non-zero, of one sign and strictly increasing "
+                         "in |eta|")
+    return etas

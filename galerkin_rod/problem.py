@@ -9,10 +9,19 @@ the Lyapunov-Schmidt reduction
 (:func:`galerkin_rod.reduction.lyapunov_schmidt`) and the continuum end of the
 branch (:func:`galerkin_rod.continuum.end_at_continuum`) -- uses only the
 members listed in :class:`Discretization` (and, where it says so, one of the
-optional capabilities below).  :class:`~galerkin_rod.galerkin.GalerkinRod` and
-:class:`~galerkin_rod.finite_differences.FiniteDifferenceRod` satisfy it
+optional capabilities below).  :class:`~galerkin_rod.rods.GalerkinRod` and
+:class:`~galerkin_rod.rods.FiniteDifferenceRod` satisfy it
 (``tests/test_problem.py`` checks that, and that the consumers reach for no
 other member).
+
+Who provides what (the layers of :mod:`galerkin_rod._layers`): the
+discretisation classes (:class:`~galerkin_rod.galerkin.GalerkinDiscretization`,
+:class:`~galerkin_rod.finite_differences.FiniteDifferenceDiscretization`)
+provide every member but ``pitchfork``, which is a solver (the reduction) run
+on the discretisation; the user-facing rods of :mod:`galerkin_rod.rods` add it
+with the rest of the front door.  The solvers never construct a rod: the basis
+with another number of modes comes from the rod itself
+(:class:`NestedDiscretization`), and the front door passes the first rod in.
 
 The protocols are ``runtime_checkable``: ``isinstance(rod, Discretization)``
 tests that every member is present (not their signatures).  This module
@@ -34,14 +43,15 @@ Conventions shared by every member
   that as a failed step.
 * Optional attributes: ``residual_scale`` (float, default 1) scales the
   solvers' gradient tolerances
-  (:attr:`galerkin_rod.galerkin.GalerkinRod.residual_scale`); ``n_cells``
+  (:attr:`galerkin_rod.rods.GalerkinRod.residual_scale`); ``n_cells``
   (grids) is copied into the pitchfork's details.
 """
 from __future__ import annotations
 
 from typing import Any, Callable, Mapping, Optional, Protocol, runtime_checkable
 
-__all__ = ["Discretization", "BatchedDiscretization", "SparseHessian", "SeriesDiscretization"]
+__all__ = ["Discretization", "BatchedDiscretization", "SparseHessian", "SeriesDiscretization",
+           "NestedDiscretization"]
 
 
 @runtime_checkable
@@ -161,3 +171,19 @@ class SeriesDiscretization(Protocol):
 
     def straight_pencil(self):
         """``(H0, H1)`` with ``hessian(0, sigma) = H0 + sigma H1``."""
+
+
+@runtime_checkable
+class NestedDiscretization(Protocol):
+    """Optional: a family of nested modal bases, for the continuum error checks and the
+    tolerance-driven levels of :mod:`galerkin_rod.resolution` and the series' coefficient
+    errors (:attr:`galerkin_rod.series.BranchSeries.sigma_coefficient_errors`)."""
+
+    def with_modes(self, n_modes):
+        """The same discretisation (same class, params, surface) with ``n_modes`` modes."""
+
+    def embed(self, a, n_modes):
+        """The state ``a`` in the basis of ``n_modes >= self.n_modes`` modes (same fields)."""
+
+    def modal_tail(self, a):
+        """Resolution test of a state: the largest top-quarter coefficient over the largest one."""

@@ -2,8 +2,8 @@
 
 Everything here is computed from the discrete energy of a rod that follows
 the discretisation protocol (:class:`galerkin_rod.problem.Discretization`:
-:class:`~galerkin_rod.galerkin.GalerkinRod`,
-:class:`~galerkin_rod.finite_differences.FiniteDifferenceRod`) alone -- its
+:class:`~galerkin_rod.rods.GalerkinRod`,
+:class:`~galerkin_rod.rods.FiniteDifferenceRod`) alone -- its
 Hessian pencil, its third and fourth directional derivatives, its amplitude
 functional and its fields -- with no use of the closed forms of section 4 or
 appendix B.  It is therefore an independent route to ``beta''(0)``
@@ -213,7 +213,7 @@ def lyapunov_schmidt(rod, source="modal"):
 
 
 def modal_pitchfork(rod):
-    """:func:`lyapunov_schmidt` of a :class:`~galerkin_rod.galerkin.GalerkinRod` (``source="modal"``).
+    """:func:`lyapunov_schmidt` of a :class:`~galerkin_rod.rods.GalerkinRod` (``source="modal"``).
 
     Exact up to rounding for every ``n_modes >= 2`` (module doc).
 

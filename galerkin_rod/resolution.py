@@ -4,7 +4,7 @@ A Newton solution of the N-mode problem is an answer of that problem only.  This
 module turns such answers into continuum answers, in the way Chebfun does for
 functions (the tolerance is the question; ``docs/continuum.md``):
 
-* :func:`resolved_equilibria` solves at an increasing sequence of basis sizes
+* :func:`equilibria_to_tol` solves at an increasing sequence of basis sizes
   :data:`LEVELS` (all amplitudes in one batch per size) until the a posteriori
   estimate of ``|sigma_N - sigma_continuum|`` is below ``tol`` for each amplitude;
   amplitudes near the singular end of the branch simply go on to larger bases;
@@ -42,10 +42,11 @@ import math
 
 import numpy as np
 
-from .equilibrium import Equilibrium, EquilibriumError, check_etas
-from .params import Params, check_scalar
+from .equilibrium import Equilibrium, EquilibriumError
+from .estimates import FIXED_SAFETY, RHO_MAX, estimate_error, sigma_floor
+from .params import check_etas, check_scalar
 
-__all__ = ["DEFAULT_TOL", "LEVELS", "MAX_N", "resolved_equilibria", "estimate_error",
+__all__ = ["DEFAULT_TOL", "LEVELS", "MAX_N", "equilibria_to_tol", "estimate_error",
            "fixed_n_error", "check_continuum", "sigma_floor", "FIXED_SAFETY", "RHO_MAX",
            "STALLED_LEVELS"]
 
@@ -54,74 +55,8 @@ __all__ = ["DEFAULT_TOL", "LEVELS", "MAX_N", "resolved_equilibria", "estimate_er
 DEFAULT_TOL = 1e-8
 #: Basis sizes tried in turn (ratio about 1.5: each size costs about twice the previous one).
 LEVELS = (12, 16, 24, 32, 48, 64, 96, 128, 192, 256)
-#: The largest basis tried by :func:`resolved_equilibria`.
+#: The largest basis tried by :func:`equilibria_to_tol`.
 MAX_N = LEVELS[-1]
-#: Ratio of successive differences at or above which a sequence is not converging.
-RHO_MAX = 0.8
-#: Factor on ``|sigma_N - sigma_2N|`` for a fixed basis (covers the algebraic regime at the
-#: branch end, where the 2N answer still carries a third of the N error).
-FIXED_SAFETY = 1.5
-
-
-def sigma_floor(sigma, scale=1.0):
-    """Rounding level of sigma on the branch: ``1e-12 + 256 eps |sigma| + 1e-14 scale``.
-
-    Newton converges the gradient to ``1e-10 scale`` (``scale`` the problem's
-    :attr:`~galerkin_rod.galerkin.GalerkinRod.residual_scale`); sigma follows
-    to about 1e-13 in the canonical case (scale 1), and to 3e-11 at scale 9e3
-    (eps = 0.375, gamma = 1000), where answers of different bases scatter by
-    that much once resolved.
-    """
-    return 1e-12 + 256.0 * np.finfo(float).eps * abs(float(sigma)) + 1e-14 * float(scale)
-
-
-def _algebraic_order(n0, n1, n2, ratio):
-    """``p`` with ``(n0^-p - n1^-p) / (n1^-p - n2^-p) = ratio`` (bisection; inf if none)."""
-    f = lambda q: (n0 ** -q - n1 ** -q) / (n1 ** -q - n2 ** -q) - ratio
-    lo, hi = 1e-3, 60.0
-    if f(lo) > 0 or f(hi) < 0:
-        return math.inf if f(hi) < 0 else lo
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(mid) < 0 else (lo, mid)
-    return 0.5 * (lo + hi)
-
-
-def estimate_error(ns, sigmas, scale=1.0):
-    """A posteriori bound of ``|sigmas[-2] - sigma_continuum|`` from answers at sizes ``ns``.
-
-    The answer of the next-to-last basis is the one bounded: the last basis is
-    the refinement that measures it.  With ``d2 = s_k - s_{k-1}`` the bound is
-    ``F |d2| + floor``, the tail factor ``F`` being the largest of
-    :data:`FIXED_SAFETY` and the tails of two convergence models fitted to the
-    last two differences (``d1 = s_{k-1} - s_{k-2}``, from three sizes):
-
-    * exponential, ``e(N) ~ exp(-c N)``: ``F = 1 / (1 - exp(-c (N_k - N_{k-1})))``;
-    * algebraic, ``e(N) ~ N^-p`` (the end of the branch): ``F = 1 / (1 - (N_{k-1} /
-      N_k)^p)``.
-
-    Fast exponential convergence gives ``F`` near 1 (``|d2|`` is nearly the
-    error itself); the algebraic model covers the slow convergence near the
-    singular end.  If the differences do not shrink (``|d2| >= RHO_MAX |d1|``),
-    ``inf``: not resolved.  ``scale`` enters the rounding floor (:func:`sigma_floor`).
-    """
-    s = [float(v) for v in sigmas]
-    ns = [float(n) for n in ns]
-    if len(s) < 2:
-        return math.inf
-    floor = sigma_floor(s[-2], scale)
-    d2 = abs(s[-1] - s[-2])
-    factor = FIXED_SAFETY
-    if len(s) >= 3 and d2 > floor:
-        d1 = abs(s[-2] - s[-3])
-        if not d2 < RHO_MAX * d1:
-            return math.inf
-        n0, n1, n2 = ns[-3:]
-        c = math.log(d1 / d2) / (n1 - n0)
-        p = _algebraic_order(n0, n1, n2, d1 / d2)
-        factor = max(factor, 1.0 / -math.expm1(-c * (n2 - n1)),
-                     1.0 / -math.expm1(-p * math.log(n2 / n1)))
-    return factor * d2 + floor
 
 
 def check_continuum(d, eqs):
@@ -179,9 +114,8 @@ def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     continuum state at that amplitude (Newton fails or ellipticity is lost).
     """
     from .continuation import newton_equilibria
-    from .galerkin import GalerkinRod
     etas, sigmas = np.atleast_1d(np.asarray(etas, dtype=float)), np.atleast_1d(sigmas)
-    fine = GalerkinRod(d.params, 2 * d.n_modes, surface=d.surface)
+    fine = d.with_modes(2 * d.n_modes)
     ref = np.full(etas.size, math.nan)
     if A is not None and hasattr(d, "embed") and etas.size:
         A0 = np.array([d.embed(a, fine.n_modes) for a in np.atleast_2d(A)])
@@ -344,18 +278,23 @@ def _hopeless(ns, sigmas, err, tol, max_n, scale=1.0):
     return None
 
 
-def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", max_n=MAX_N):
+def equilibria_to_tol(model, etas, tol=DEFAULT_TOL, *, max_n=MAX_N):
     """Continuum equilibria at amplitudes ``etas``, each resolved to ``tol`` in sigma.
+
+    The bases are ``model.with_modes(n)`` for ``n`` in :data:`LEVELS`
+    (:class:`~galerkin_rod.problem.NestedDiscretization`; the front door,
+    :func:`galerkin_rod.api.resolved_equilibria`, passes a
+    :class:`~galerkin_rod.GalerkinRod` of the parameters).
 
     Parameters
     ----------
-    params : Params
+    model : NestedDiscretization
+        Any basis of the family (its ``params`` and ``surface`` are kept).
     etas : array_like
         Non-zero amplitudes ``<u, u_c>/<u_c, u_c>`` of one sign, increasing in |eta|.
     tol : float
         Absolute tolerance on sigma (units of eq. (wtot)); the library picks the
         number of modes, per amplitude, from :data:`LEVELS`.
-    surface : {"truncated", "exact"}
     max_n : int
         Largest basis tried.
 
@@ -373,9 +312,9 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
         where the convergence in N is algebraic or there is no solution), with
         the estimate reached and the reason.
     """
-    from .galerkin import GalerkinRod
-    if not isinstance(params, Params):
-        raise TypeError(f"params must be a galerkin_rod.Params, got {type(params).__name__}")
+    if not callable(getattr(model, "with_modes", None)):
+        raise TypeError(f"model must be a discretisation with nested bases (with_modes), got "
+                        f"{type(model).__name__}; for Params use galerkin_rod.equilibria")
     tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
     if not tol > sigma_floor(0.0):
         raise ValueError(f"tol = {tol!r} is outside the allowed range ({sigma_floor(0.0):.3g}, inf): "
@@ -395,7 +334,7 @@ def resolved_equilibria(params, etas, tol=DEFAULT_TOL, *, surface="truncated", m
         if not pending:
             break
         n_reached = n
-        rod = GalerkinRod(params, n, surface=surface)
+        rod = model.with_modes(n)
         fresh = [i for i in pending if not hist[i]]
         warm = [i for i in pending if hist[i]]
         got = dict(zip(fresh, _solve_level(rod, etas[fresh]))) if fresh else {}
@@ -548,13 +487,12 @@ def branch_errors(rod, br, tol, *, params=None, surface="truncated", branch_kwar
     ``metadata["tol"]`` records it and ``metadata["unresolved_points"]`` the
     points (near the singular end) whose bound exceeds it.
     """
-    from .galerkin import GalerkinRod
     if tol is None:
         return _with_errors(rod, br, None)
     tol = check_scalar("tol", tol, lo=0.0, lo_open=True)
     known = None
     for n in BRANCH_LEVELS:
-        rod = GalerkinRod(params, n, surface=surface)
+        rod = rod.with_modes(n)
         # carries its errors already; the continuum end found on a smaller basis is reused
         br = rod.branch(**(branch_kwargs or {}), continuum_end=known)
         known = br.metadata.get("continuum_end") or known
@@ -571,7 +509,6 @@ def _with_errors(rod, br, tol):
     """``br`` with its point and crease errors (kept if ``br`` already carries them: every
     ``branch()`` computes them) and, with a ``tol``, the points above it."""
     import dataclasses
-    from .galerkin import GalerkinRod
     if "sigma_error" in br.metadata:
         errs = np.asarray(br.metadata["sigma_error"], dtype=float)
         meta, events = dict(br.metadata), list(br.events)
@@ -579,7 +516,7 @@ def _with_errors(rod, br, tol):
         errs = _point_errors(rod, br)
         meta = dict(br.metadata, sigma_error=[float(e) for e in errs])
         events = list(br.events)
-        fine = GalerkinRod(rod.params, 2 * rod.n_modes, surface=rod.surface)
+        fine = rod.with_modes(2 * rod.n_modes)
         got = _crease_error(rod, br, fine)
         if got is not None:
             ev, ee, se = got

@@ -25,7 +25,8 @@ eq. (fab)).  One factorisation therefore gives the branch to any order;
 this is the asymptotic numerical method (ANM) of Cochelin, Damil and
 Potier-Ferry started at a simple pitchfork.
 
-The series is a *predictor*: :func:`series_equilibria` corrects it by
+The series is a *predictor*: :func:`galerkin_rod.equilibrium.series_equilibria`
+corrects it by
 Newton at every requested amplitude, so reported equilibria are converged
 solutions of the discrete problem, exactly as from the amplitude march.
 
@@ -43,16 +44,17 @@ import numpy as np
 
 from ._blas import single_threaded_blas
 from . import _kernels
+from .estimates import estimate_error
 from .params import check_scalar
 
-__all__ = ["BranchSeries", "branch_series", "series_equilibria", "DEFAULT_ORDER", "REACH_DELTA"]
+__all__ = ["BranchSeries", "branch_series", "DEFAULT_ORDER", "REACH_DELTA"]
 
 #: Default order of :func:`branch_series`.  At the canonical parameters it
 #: predicts sigma to 1.1e-10 at eta = 0.05, 2.7e-7 at 0.08 and 1.5e-5 at 0.10
 #: for n_modes = 8..24, and reaches eta = 0.104 (``validity(1e-4)``); Newton
 #: corrects the rest in 0-3 steps (validation/branch_series.py, docs/branch.md).
 DEFAULT_ORDER = 16
-#: :func:`series_equilibria` corrects series predictions only for ``|eta|`` within
+#: :func:`galerkin_rod.equilibrium.series_equilibria` corrects series predictions only for ``|eta|`` within
 #: ``BranchSeries.validity(REACH_DELTA)`` and marches beyond.
 REACH_DELTA = 1e-4
 
@@ -91,12 +93,11 @@ class BranchSeries:
         """
         cached = getattr(self, "_coefficient_errors", None)
         if cached is None:
-            from .resolution import estimate_error
             d = self.model
             if not hasattr(d, "embed"):
                 cached = np.full(self.sigma_coefficients.size, np.nan)
             else:
-                fine = type(d)(d.params, 2 * d.n_modes, surface=d.surface).series(self.order)
+                fine = branch_series(d.with_modes(2 * d.n_modes), self.order)
                 scale = fine.model.residual_scale
                 cached = np.array([estimate_error((d.n_modes, 2 * d.n_modes), (a, b), scale)
                                    for a, b in zip(self.sigma_coefficients, fine.sigma_coefficients)])
@@ -205,99 +206,3 @@ def branch_series(d, order=DEFAULT_ORDER):
     A, s = _kernels.series_recursion(order, sc, c, np.ascontiguousarray(B), KL, KR, plan.y0,
                                      plan.Tconv, plan.G, plan.L, plan.R, plan.n_nodes)
     return BranchSeries(s, A, order, d, null_res)
-
-
-def series_equilibria(d, etas, *, order=DEFAULT_ORDER, tol=1e-10, max_iter=25, polish_steps=1,
-                      series=None, reach_delta=REACH_DELTA, step=0.03):
-    """Equilibria at amplitudes ``etas``: series predictor, Newton corrector.
-
-    The branch series (:func:`branch_series`) predicts ``a(eta)``,
-    ``sigma(eta)`` at every requested amplitude within its reach
-    (:meth:`BranchSeries.validity` with ``reach_delta``); those are corrected
-    together by the batched bordered Newton method at fixed eta
-    (:func:`galerkin_rod.continuation.newton_equilibria`), converged to
-    ``max |residual| <= tol``.  A correction larger than a tenth of the
-    predicted state is rejected (the prediction was not close to the
-    branch).  Amplitudes beyond the reach, or whose correction failed, are
-    marched (:func:`galerkin_rod.equilibrium.march_equilibria`) from the
-    last two converged ones (in steps at most twice their spacing), and if
-    that fails by the plain march through all of ``etas``, so this route
-    fails only where the march fails.
-
-    Parameters
-    ----------
-    d : GalerkinRod
-    etas : array_like
-        Non-zero amplitudes of one sign, strictly increasing in ``|eta|``.
-    order : int
-        Series order (ignored if ``series`` is given).
-    tol, max_iter : Newton tolerance and iteration limit.
-    polish_steps : int
-        Extra Newton steps after convergence (kept while they halve the
-        residual); a prediction already 1000 times below ``tol`` is returned
-        as it is.
-    series : BranchSeries, optional
-        Reuse a computed series.
-    reach_delta : float
-        Relative size of the last series term that bounds the reach.
-    step : float
-        Largest amplitude step of the march beyond the reach (as in
-        :func:`galerkin_rod.equilibrium.march_equilibria`).
-
-    Returns
-    -------
-    list of Equilibrium
-        ``iterations`` counts the Newton steps from the series prediction
-        (from the march predictor for marched amplitudes).
-
-    Raises
-    ------
-    EquilibriumError
-        If the march fails at some amplitude.
-    """
-    from .continuation import newton_equilibria
-    from .equilibrium import Equilibrium, EquilibriumError, check_etas, march_equilibria
-
-    etas = check_etas(etas)
-    max_iter = int(check_scalar("max_iter", max_iter, lo=1))
-    polish_steps = int(check_scalar("polish_steps", polish_steps, lo=0))
-    step = check_scalar("step", step, lo=0.0, lo_open=True)
-    ser = branch_series(d, order) if series is None else series
-    reach = ser.validity(reach_delta)
-    inside = np.abs(etas) <= reach
-    targets = etas[inside]
-    if not inside.all() and targets.size < 2:
-        # seed the march with two series points at the edge of the reach
-        sign = 1.0 if etas[0] > 0 else -1.0
-        seeds = sign * reach * np.array([0.9, 1.0])
-        targets = np.concatenate([targets, seeds[np.abs(seeds) > np.abs(targets[-1:]).max(initial=0)]])
-    A0 = ser.a(targets)
-    results = newton_equilibria(d, A0, ser.sigma(targets), targets, tol=tol, max_iter=max_iter,
-                                polish_steps=polish_steps) if targets.size else []
-    found = {}
-    ok = [i for i, res in enumerate(results) if res.converged]
-    if ok:                                        # corrections must be small against the state
-        corr = np.linalg.norm(np.array([results[i].a for i in ok]) - A0[ok], axis=1)
-        ok = [i for i, c in zip(ok, corr <= 0.1 * np.linalg.norm(A0[ok], axis=1)) if c]
-    for i in ok:
-        res = results[i]
-        found[float(targets[i])] = Equilibrium(res.sigma, res.eta, res.a, res.iterations,
-                                               res.residual, d)
-    out = [found.get(float(e)) for e in etas]
-    missing = [i for i, q in enumerate(out) if q is None]
-    if missing:
-        first = etas[missing[0]]
-        hist = [(q.eta, q.a, q.sigma) for q in sorted(found.values(), key=lambda q: abs(q.eta))
-                if abs(q.eta) < abs(first)][-2:]
-        # march on from the converged ones in steps no longer than twice their spacing; if that
-        # fails, the plain march from the pitchfork (so this is never less robust than it)
-        near = step if len(hist) < 2 else min(step, 2.0 * abs(hist[1][0] - hist[0][0]))
-        try:
-            marched = march_equilibria(d, etas[missing], step=near, tol=tol, max_iter=max_iter,
-                                       history=hist)
-        except EquilibriumError:          # the plain march through all requested amplitudes
-            full = march_equilibria(d, etas, step=step, tol=tol, max_iter=max_iter)
-            marched = [full[i] for i in missing]
-        for i, q in zip(missing, marched):
-            out[i] = q
-    return out

@@ -275,7 +275,7 @@ class TruncationStudy:
 # --------------------------------------------------------------------------- quantities
 def _quantity(quantity):
     """The normalised quantity tuple, or ValueError listing what is known."""
-    from .equilibrium import check_eta
+    from .params import check_eta
     known = ("'sigma_c', 'kappa', 'beta2', ('sigma', eta), ('event', 'crease'), "
              "('event', 'ellipticity') (events optionally with a third element 'eta' or 'sigma')")
     if isinstance(quantity, str):
@@ -359,7 +359,7 @@ class _Spec:
         self.events = []          # the N-mode events found, increasing N
 
     def rod(self, n):
-        from .galerkin import GalerkinRod
+        from .rods import GalerkinRod
         return GalerkinRod(self.p, int(n), surface=self.surface)
 
     # the timed call: everything a user pays for the N-mode answer
@@ -526,7 +526,8 @@ def continuum_sigma(params, etas, *, surface="truncated", tol=REFERENCE_TOL,
         The route used, or why both failed.
     """
     from .first_integrals import FirstIntegralRod
-    from .resolution import estimate_error, resolved_equilibria
+    from .api import resolved_equilibria
+    from .resolution import estimate_error
     fails = _failure_types()
     want = np.abs(np.atleast_1d(np.asarray(etas, dtype=float)))
     order = np.argsort(want)

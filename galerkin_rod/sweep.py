@@ -879,7 +879,7 @@ class BranchSummary:
 
     def __call__(self, params):
         from .continuation import ContinuationSettings
-        from .galerkin import GalerkinRod
+        from .rods import GalerkinRod
         bounds = self.branch_kwargs.get("sigma_bounds", ContinuationSettings().sigma_bounds)
         sc = sigma_c_of(params)
         if not bounds[0] < sc < bounds[1]:

@@ -21,7 +21,7 @@ from galerkin_rod import continuation as cont
 from galerkin_rod import newton as nw
 from galerkin_rod.continuation import trace_branch
 from galerkin_rod.continuum import resolution_monitor
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import GalerkinRod
 from galerkin_rod.problem import SeriesDiscretization
 
 from test_continuation import SETTINGS, Toy, events

@@ -21,10 +21,9 @@ from galerkin_rod import CANONICAL, ContinuationSettings, sigma_c, sigma_of_omeg
 from galerkin_rod.equilibrium import EquilibriumError, solve_equilibrium
 from galerkin_rod.continuation import trace_branch
 from galerkin_rod.equilibrium import march_equilibria  # noqa: E402
-from galerkin_rod.finite_differences import (FiniteDifferenceRod, observed_order,
-                                             richardson)
+from galerkin_rod.finite_differences import observed_order, richardson
 from galerkin_rod.pitchfork import pitchfork
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import FiniteDifferenceRod, GalerkinRod
 from strategies import examples as _examples
 from strategies import params
 

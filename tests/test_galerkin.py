@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 from galerkin_rod import CANONICAL, Params, critical_mode, critical_values, mu0, sigma_c
 from galerkin_rod.analytic import sigma_of_omega
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import GalerkinRod
 from strategies import examples as _examples
 from strategies import params
 

@@ -16,8 +16,7 @@ import pytest
 
 from galerkin_rod import newton as nw
 from galerkin_rod.continuation import newton_equilibria, newton_equilibrium
-from galerkin_rod.finite_differences import FiniteDifferenceRod
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import FiniteDifferenceRod, GalerkinRod
 from galerkin_rod.params import Params
 
 CANONICAL = Params(0.1, 0.2, 5.0)

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given
 
 from galerkin_rod import CANONICAL
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import GalerkinRod
 from galerkin_rod.pitchfork import pitchfork
 
 from strategies import params as params_st

@@ -10,8 +10,7 @@ import pytest
 from galerkin_rod import CANONICAL, ContinuationSettings
 from galerkin_rod.continuation import newton_equilibria, trace_branch
 from galerkin_rod.equilibrium import march_equilibria
-from galerkin_rod.finite_differences import FiniteDifferenceRod
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import FiniteDifferenceRod, GalerkinRod
 from galerkin_rod.problem import (BatchedDiscretization, Discretization, SeriesDiscretization,
                                   SparseHessian)
 from galerkin_rod.reduction import lyapunov_schmidt

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 
 from galerkin_rod import CANONICAL
-from galerkin_rod.galerkin import GalerkinRod
+from galerkin_rod.rods import GalerkinRod
 from galerkin_rod.pitchfork import Pitchfork
 from galerkin_rod.reduction import modal_pitchfork
 from strategies import examples as _examples

@@ -14,8 +14,8 @@ from hypothesis import assume, given, settings
 import galerkin_rod as gr
 from galerkin_rod import CANONICAL, EquilibriumError, GalerkinRod, Params
 from galerkin_rod.first_integrals import FirstIntegralRod
-from galerkin_rod.resolution import (FIXED_SAFETY, estimate_error, fixed_n_error,
-                                     resolved_equilibria, sigma_floor)
+from galerkin_rod.api import resolved_equilibria
+from galerkin_rod.resolution import FIXED_SAFETY, estimate_error, fixed_n_error, sigma_floor
 
 from strategies import box_params, examples
 

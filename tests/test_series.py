@@ -21,7 +21,8 @@ from galerkin_rod import CANONICAL, GalerkinRod, Params, pitchfork
 from galerkin_rod.continuation import newton_equilibria, newton_equilibrium
 from galerkin_rod.energy import EnergyDensity, GradientJet
 from galerkin_rod.equilibrium import EquilibriumError, march_equilibria
-from galerkin_rod.series import BranchSeries, branch_series, series_equilibria
+from galerkin_rod.equilibrium import series_equilibria
+from galerkin_rod.series import BranchSeries, branch_series
 from strategies import examples as _examples
 from strategies import params
 

@@ -44,7 +44,7 @@ from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.equilibrium import EquilibriumError  # noqa: E402
 from galerkin_rod.first_integrals import FirstIntegralRod  # noqa: E402
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 P = CANONICAL
 #: continuum ellipticity limit, validation/results/continuum_end.json:

@@ -47,7 +47,8 @@ from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 from galerkin_rod import Params  # noqa: E402
 from galerkin_rod.equilibrium import EquilibriumError  # noqa: E402
 from galerkin_rod.first_integrals import FirstIntegralRod  # noqa: E402
-from galerkin_rod.galerkin import DEFAULT_N_MODES, GalerkinRod  # noqa: E402
+from galerkin_rod.galerkin import DEFAULT_N_MODES  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 CASES = {"canonical": Params(0.1, 0.2, 5.0), "second": Params(0.05, 0.6, 10.0)}
 # amplitudes reported; the walk of the first-integral route also passes the others

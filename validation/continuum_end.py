@@ -68,7 +68,7 @@ import galerkin_rod as gr  # noqa: E402
 from galerkin_rod import CANONICAL, Params  # noqa: E402
 from galerkin_rod.first_integrals import (FirstIntegralError, FirstIntegralRod,  # noqa: E402
                                           locate_ellipticity_limit)
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 CASES = {"canonical": CANONICAL, "eps0.08_alpha0.6_gamma3": Params(0.08, 0.6, 3.0)}
 N_LIBRARY = (16, 24, 40)

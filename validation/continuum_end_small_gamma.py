@@ -43,7 +43,7 @@ from scipy.optimize import curve_fit  # noqa: E402
 import galerkin_rod as gr  # noqa: E402
 from galerkin_rod import Params  # noqa: E402
 from galerkin_rod.first_integrals import FirstIntegralRod  # noqa: E402
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 P = Params(0.02569733323132517, 0.05425634350052422, 0.10605214782806086)
 N_LIBRARY = (48, 64, 96, 128)

@@ -4,7 +4,7 @@ The numbers behind ``docs/continuum.md``.  Canonical case (0.1, 0.2, 5),
 truncated surface; the reference is the independent first-integral route
 (``FirstIntegralRod``, 1024 nodes, its own error measured against 2048).
 
-1. ``gr.equilibria(p, etas, tol)`` (:func:`galerkin_rod.resolution.resolved_equilibria`,
+1. ``gr.equilibria(p, etas, tol)`` (:func:`galerkin_rod.api.resolved_equilibria`,
    bound :func:`~galerkin_rod.resolution.estimate_error`) for tol = 1e-8 and
    1e-10: the basis chosen, the bound, the true error, their ratio;
 2. fixed bases (``GalerkinRod(p, N).equilibria``, bound
@@ -43,7 +43,7 @@ import galerkin_rod as gr  # noqa: E402
 from galerkin_rod import CANONICAL, Params  # noqa: E402
 from galerkin_rod.equilibrium import EquilibriumError  # noqa: E402
 from galerkin_rod.first_integrals import FirstIntegralRod, locate_crease  # noqa: E402
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 from galerkin_rod.resolution import estimate_error  # noqa: E402
 
 P = CANONICAL

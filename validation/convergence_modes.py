@@ -39,7 +39,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from galerkin_rod import CANONICAL, critical_values, sigma_c  # noqa: E402
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 OUT = ROOT / "validation" / "results"
 P = CANONICAL

@@ -55,7 +55,7 @@ from scipy.optimize import curve_fit  # noqa: E402
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.first_integrals import (FirstIntegralError, FirstIntegralRod,  # noqa: E402
                                           locate_crease, locate_ellipticity_limit)
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 P = CANONICAL
 N_LIST = [12, 16, 20, 24, 32, 40, 48, 64, 96, 128, 192]

@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 from _claims import claim, figure, finish, plot_only, write  # noqa: E402
 
 from galerkin_rod import CANONICAL  # noqa: E402
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 from galerkin_rod.shapes import deformed_shape  # noqa: E402
 
 P = CANONICAL

@@ -36,7 +36,7 @@ from scipy.optimize import brentq  # noqa: E402
 
 from galerkin_rod import CANONICAL  # noqa: E402
 from galerkin_rod.first_integrals import FirstIntegralError, FirstIntegralRod  # noqa: E402
-from galerkin_rod.galerkin import GalerkinRod  # noqa: E402
+from galerkin_rod.rods import GalerkinRod  # noqa: E402
 
 P = CANONICAL
 N = 32
