@@ -58,8 +58,6 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse
-import scipy.sparse.linalg
 
 from ._blas import single_threaded_blas
 from .analytic import critical_mode
@@ -259,8 +257,9 @@ class FiniteDifferenceDiscretization:
 
     def hessian_sparse(self, a, sigma, sigma_part=False):
         """The Hessian as a ``scipy.sparse.csr_matrix``."""
+        from scipy.sparse import csr_matrix     # on first use: GalerkinRod alone does not load it
         rows, cols, vals = self._entries(*self._blocks(a, sigma, sigma_part))
-        return scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(self.size, self.size))
+        return csr_matrix((vals, (rows, cols)), shape=(self.size, self.size))
 
     def hessian_sigma(self, a):
         """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""
@@ -338,6 +337,7 @@ class FiniteDifferenceDiscretization:
             If ``H0`` is not positive definite or the pencil has no positive
             critical value.
         """
+        from scipy.sparse.linalg import norm as sparse_norm
         if method not in ("auto", "dense", "banded"):
             raise ValueError(f"method = {method!r} is not one of ('auto', 'dense', 'banded')")
         if method == "auto":
@@ -362,10 +362,11 @@ class FiniteDifferenceDiscretization:
             sc = float(-(v @ (H0s @ v)) / (v @ (H1s @ v)))
         v = v / self.amplitude(v)
         res = float(np.linalg.norm(H0s @ v + sc * (H1s @ v))
-                    / (scipy.sparse.linalg.norm(H0s) * np.linalg.norm(v)))
+                    / (sparse_norm(H0s) * np.linalg.norm(v)))
         return CriticalPoint(sc, v, res, method)
 
     def _lanczos_pencil(self):
+        from scipy.sparse.linalg import LinearOperator, eigsh
         zero = np.zeros(self.size)
         H0, H1 = self.hessian_sparse(zero, 0.0), self.hessian_sparse(zero, 0.0, sigma_part=True)
         ab = self.hessian_banded(zero, 0.0)
@@ -375,10 +376,10 @@ class FiniteDifferenceDiscretization:
         except np.linalg.LinAlgError as exc:
             raise ValueError(f"the straight-state Hessian at sigma = 0 is not positive "
                              f"definite ({exc})") from None
-        Minv = scipy.sparse.linalg.LinearOperator(
+        Minv = LinearOperator(
             H0.shape, matvec=lambda b: scipy.linalg.cho_solve_banded((U, False), b))
         v0 = self._uc.copy()
-        lam, vec = scipy.sparse.linalg.eigsh(H1, k=1, M=H0, Minv=Minv, which="SA", v0=v0, tol=0.0)
+        lam, vec = eigsh(H1, k=1, M=H0, Minv=Minv, which="SA", v0=v0, tol=0.0)
         return lam, vec[:, 0]
 
     def _inverse_iteration(self, sigma, v):

@@ -11,8 +11,8 @@ discretisation with another number of modes asks ``d.with_modes(n)``, which
 returns the class of ``d``, so a ``GalerkinRod`` yields a ``GalerkinRod``
 (:mod:`galerkin_rod._layers`, ``docs/architecture.md``).
 
-The solvers are imported on first call (``gr.GalerkinRod(p).sigma_c()`` loads
-none of them).
+The solvers (and :mod:`galerkin_rod.newton`) are imported on first call
+(``gr.GalerkinRod(p).sigma_c()`` loads none of them).
 """
 from __future__ import annotations
 
@@ -23,15 +23,9 @@ import numpy as np
 from ._blas import single_threaded_blas
 from .finite_differences import BANDS, FiniteDifferenceDiscretization
 from .galerkin import GalerkinDiscretization
-from .newton import Banded, Policy, bordered_newton, equilibrium_result
 from .params import check_eta, check_scalar
 
 __all__ = ["FrontDoor", "GalerkinRod", "FiniteDifferenceRod"]
-
-#: :meth:`FiniteDifferenceRod.newton_banded`: Keller bordering on the banded Hessian, one polish.
-_KELLER = Banded(BANDS)
-_ONE_POLISH = Policy(polish_steps=1)
-
 
 class FrontDoor:
     """The front door every rod shares: :meth:`branch` on the rod's discretisation.
@@ -308,11 +302,13 @@ class FiniteDifferenceRod(FrontDoor, FiniteDifferenceDiscretization):
         NewtonResult
             ``a``, ``sigma`` are ``None`` unless it converged.
         """
+        from .newton import Banded, Policy, bordered_newton, equilibrium_result
         eta = check_scalar("eta", eta)
         ell = self.amplitude_vector()
         z0 = np.append(self._check_a(a0, "a0"), check_scalar("sigma0", sigma0))
         out = bordered_newton(self, z0, np.append(ell, 0.0), lambda z: ell @ z[:-1] - eta, tol=tol,
-                              max_iter=max_iter, policy=_ONE_POLISH, solver=_KELLER)
+                              max_iter=max_iter, policy=Policy(polish_steps=1),
+                              solver=Banded(BANDS))   # Keller bordering on the band, one polish
         return equilibrium_result(out, self.size, eta)
 
     @single_threaded_blas
