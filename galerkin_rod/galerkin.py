@@ -49,7 +49,7 @@ from scipy.linalg.lapack import dgesv as _dgesv, dpotrf as _dpotrf
 
 from . import _kernels
 from ._blas import single_threaded_blas
-from .analytic import mu0 as _mu0
+from .analytic import _critical_mode, mu0 as _mu0
 from .basis import FourierDirichletBasis, LegendreDirichletBasis
 from .energy import EnergyDensity
 from .extrema import local_minimum
@@ -828,7 +828,6 @@ class GalerkinDiscretization:
         """``(sigma, v)`` from eqs. (sigmac) and (K), or None (gamma = 0)."""
         if self.params.gamma == 0.0:
             return None
-        from .analytic import _critical_mode
         cm = _critical_mode(self.params)          # branch() says if sigma_c >= 1
         v = np.zeros(self.size)
         v[0] = 1.0                                     # xi: sin(2 pi x)
