@@ -303,7 +303,7 @@ class FirstIntegralRod:
         prev = np.inf
         # with extended levels: double-precision steps first, extended ones from a step of 1e-4
         # on (two or three of them: Newton converges quadratically from there)
-        ext_phase = False
+        ext_phase, ext_start = False, 0
         for it in range(60):
             p = v * s
             q, w0, wp, pp, pq, qq = self._orbit_partials(mu, p, M, sigma, q)
@@ -322,8 +322,10 @@ class FirstIntegralRod:
             step = float(np.max(np.abs(dv) / np.abs(v)))
             if mu_ext is not None and not ext_phase:
                 if step < 1e-4 or it >= 12:
-                    ext_phase, prev = True, np.inf
+                    ext_phase, prev, ext_start = True, np.inf, it
                 continue
+            if ext_phase and it - ext_start > EXTENDED_STEPS:
+                break          # no quadratic convergence from a step of 1e-4: no smooth orbit
             # converged, or stagnating at the rounding level of C - H
             at_rounding = np.all(np.abs(F) * s * s <= 64 * self._level_eps * (1.0 + abs(float(C))))
             # (quadratic convergence: the next step would be ~ step^3 / prev^2, below rounding)
@@ -1153,6 +1155,12 @@ def _spectral_eval(f, dphi, phi0):
         coef[-1] /= 2.0
     val = np.real(np.sum(coef * np.exp(1j * k * t * (_TWO_PI / (n * dphi)))))
     return mean * phi0 + val
+
+
+#: Extended-precision steps of the pointwise Newton of :meth:`FirstIntegralRod.orbit` after the
+#: double-precision ones (from a step of 1e-4, quadratic convergence needs 2-4; a level set
+#: without a smooth branch used to run all 60 iterations, 30 ms, at every failed march target).
+EXTENDED_STEPS = 10
 
 
 def _sparse_rows(C):
