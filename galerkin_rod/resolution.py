@@ -401,7 +401,7 @@ def equilibria_to_tol(model, etas, tol=DEFAULT_TOL, *, max_n=MAX_N):
 #: not decide the basis of :func:`branch_errors` with a tolerance.
 SINGULAR_END_MARGIN = 0.5
 #: Bases :func:`branch_errors` may trace a branch on when it chooses one for a tolerance.
-BRANCH_LEVELS = (24, 32, 48, 64)
+BRANCH_LEVELS = (24, 32, 40, 48, 64)
 
 
 def _point_errors(rod, br):
@@ -515,14 +515,15 @@ def branch_errors(rod, br, tol, *, branch_kwargs=None):
 
     The climb skips what cannot pay: a basis whose branch stops before the
     end because the basis does not resolve it (:func:`continuum.cut_unresolved`)
-    is followed by one at least twice as large (or the largest), and once two bases have been
+    is followed by one at least 1.5 times as large (or the largest), and once two bases have been
     traced, the next one is traced only if the convergence rate measured
     between them (:func:`_predicted_errors`, point by point at equal Legendre
     margin) says it resolves every deciding point; otherwise the branch of
     the last basis is returned with its bounds (the points above ``tol`` listed
     in ``metadata["unresolved_points"]``; near the singular end the modal
-    series converges slowly, and a basis of 64 modes costs a second more for
-    bounds that still exceed ``tol``).
+    series converges slowly: in the small-gamma case of issue 10 the climb
+    used to go on to 64 modes, a second more for bounds that still exceeded
+    ``tol``).
     """
     if tol is None:
         return _with_errors(rod, br, None)
@@ -543,7 +544,7 @@ def branch_errors(rod, br, tol, *, branch_kwargs=None):
             return out
         nxt = [m for m in BRANCH_LEVELS[k + 1:] if m >= floor]
         if br.metadata.get("cut_by_basis"):
-            floor = min(2 * n, BRANCH_LEVELS[-1])     # it did not reach the end: double it
+            floor = min(3 * n // 2, BRANCH_LEVELS[-1])    # it did not reach the end: 1.5 times
         elif prev is not None and nxt:
             todo = deciding & ~(errs <= tol)
             if not np.all(_predicted_errors(prev, margin[todo], errs[todo], n, nxt[0]) <= tol):

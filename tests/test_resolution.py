@@ -362,13 +362,15 @@ def test_predicted_errors_extrapolate_the_measured_geometric_rate():
 
 
 def test_the_climb_stops_where_a_larger_basis_cannot_reach_tol():
-    """Small-gamma case of issue 10: the 24- and 32-mode branches stop before the end (their
-    bases do not resolve it), the 48-mode one reaches it; the rate measured between 24 and 48
-    says 64 modes would not resolve the last stretch to tol either, so the climb stops at 48,
-    its end the same as the 64-mode branch's (within the bars), the unresolved points listed."""
+    """Small-gamma case of issue 10: the 24-mode branch stops before the end (its basis does
+    not resolve it), so the climb goes on with at least 1.5 times as many modes; the 40-mode
+    branch reaches the end, and the rate measured between 24 and 40 modes says 48 would not
+    resolve the last stretch to tol either, so the climb stops at 40, its end the same as the
+    64-mode branch's (within the bars), the unresolved points listed."""
     p = gr.Params(0.02569733323132517, 0.05425634350052422, 0.10605214782806086)
+    assert gr.GalerkinRod(p, 24).branch().metadata.get("cut_by_basis")
     br = gr.branch(p)
-    assert br.status == "completed" and br.metadata["n_modes"] == 48
+    assert br.status == "completed" and br.metadata["n_modes"] == 40
     errs = np.asarray(br.metadata["sigma_error"])
     assert len(errs) == len(br) and br.metadata["unresolved_points"]
     assert all(not errs[i] <= br.metadata["tol"] for i in br.metadata["unresolved_points"])
