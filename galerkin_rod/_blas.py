@@ -15,6 +15,7 @@ no-op.
 from __future__ import annotations
 
 import functools
+import sys
 import threading
 
 try:  # pragma: no cover - exercised when threadpoolctl is installed
@@ -24,15 +25,42 @@ except ImportError:  # pragma: no cover
 
 _LIBS = None
 _STATE = threading.local()
+#: Modules that load a BLAS of their own (scipy's wheels bundle an OpenBLAS besides numpy's):
+#: the controllers are looked up again when one of them has been imported since the last look,
+#: since the first call of the library no longer imports scipy.linalg (its LU, under two
+#: threads on two loaded cores, then ran 10-20 times slower).
+BLAS_MODULES = ("scipy.linalg",)
 
 
 def _blas_libs():
-    """The BLAS library controllers of threadpoolctl (found once), or ``[]``."""
+    """The BLAS library controllers of threadpoolctl, or ``[]``; looked up once, and again
+    after a module of :data:`BLAS_MODULES` has been imported."""
     global _LIBS
-    if _LIBS is None:
-        _LIBS = [] if ThreadpoolController is None else list(
-            ThreadpoolController().select(user_api="blas").lib_controllers)
-    return _LIBS
+    key = tuple(m in sys.modules for m in BLAS_MODULES)
+    if _LIBS is None or _LIBS[0] != key:
+        _LIBS = (key, [] if ThreadpoolController is None else list(
+            ThreadpoolController().select(user_api="blas").lib_controllers))
+    return _LIBS[1]
+
+
+def _limit(saved):
+    """Set every BLAS library not yet in ``saved`` (filepath -> (controller, threads)) to one
+    thread, recording its count."""
+    for lib in _blas_libs():
+        if lib.filepath not in saved:
+            n = lib.get_num_threads()
+            saved[lib.filepath] = (lib, n)
+            if n != 1:
+                lib.set_num_threads(1)
+
+
+def refresh():
+    """Inside a :func:`single_threaded_blas` call: limit a BLAS loaded since it began (call
+    after a lazy ``import scipy.linalg``); elsewhere nothing."""
+    saved = getattr(_STATE, "saved", None)
+    if saved is not None and (_LIBS is None or
+                              _LIBS[0] != tuple(m in sys.modules for m in BLAS_MODULES)):
+        _limit(saved)
 
 
 def single_threaded_blas(func):
@@ -41,24 +69,24 @@ def single_threaded_blas(func):
     Only the outermost decorated call in a thread switches the thread count
     (a direct ``set_num_threads`` on each BLAS library, about a microsecond,
     instead of a full ``threadpool_limits`` context); nested calls run as
-    they are.  The previous counts are restored on exit.
+    they are, except that a BLAS loaded since the outermost call began (a lazy
+    ``import scipy.linalg``) is limited too (:func:`refresh`).  The previous
+    counts are restored on exit.
     """
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        if getattr(_STATE, "depth", 0):
+        if getattr(_STATE, "saved", None) is not None:
+            refresh()
             return func(*args, **kwargs)
-        libs = _blas_libs()
-        saved = [lib.get_num_threads() for lib in libs]
-        for lib, n in zip(libs, saved):
-            if n != 1:
-                lib.set_num_threads(1)
-        _STATE.depth = 1
+        saved = {}
+        _limit(saved)
+        _STATE.saved = saved
         try:
             return func(*args, **kwargs)
         finally:
-            _STATE.depth = 0
-            for lib, n in zip(libs, saved):
+            _STATE.saved = None
+            for lib, n in saved.values():
                 if n != 1:
                     lib.set_num_threads(n)
 

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.fft
+from numpy.lib.stride_tricks import as_strided
 from numpy.polynomial import legendre as npleg
 
 from .params import check_array, check_scalar
@@ -72,19 +72,42 @@ def _fftw():
     return _FFTW or None
 
 
-#: Transforms of fewer values (``rows * n``) than this run on scipy.fft's own pocketfft:
-#: there pyfftw is no faster (10 x 200: 8.5 us scipy, 11 us pyfftw; 60 x 256: 27 us both),
+#: Transforms of fewer values (``rows * n``) than this run on numpy.fft's pocketfft:
+#: there pyfftw is no faster (10 x 200: 8.5 us pocketfft, 11 us pyfftw; 60 x 256: 27 us both),
 #: and importing it costs 0.27 s (it imports dask.array), more than a whole default call.
 #: From 200 x 512 on pyfftw is 7-30 % faster (measured on this machine, 2026-12-16).
+#: ``numpy.fft`` and ``scipy.fft`` run the same pocketfft (bit-identical, equally fast at
+#: 1-240 x 100-400 values, 2026-12-16); numpy's is loaded with numpy, scipy.fft costs a
+#: fresh process 60-100 ms of imports (scipy.special among them).
 PYFFTW_MIN_VALUES = 100_000
 
 
 def fft_backend(values=None):
     """Name of the FFT library a transform of ``values`` numbers uses: ``"pyfftw"`` or
-    ``"scipy"`` (below :data:`PYFFTW_MIN_VALUES`, or without pyfftw)."""
+    ``"numpy"`` (below :data:`PYFFTW_MIN_VALUES`, or without pyfftw)."""
     if values is not None and values < PYFFTW_MIN_VALUES:
-        return "scipy"
-    return "pyfftw" if _fftw() is not None else "scipy"
+        return "numpy"
+    return "pyfftw" if _fftw() is not None else "numpy"
+
+
+def next_fast_len(target):
+    """The smallest ``2^a 3^b 5^c >= target``: ``scipy.fft.next_fast_len(target, real=True)``
+    (the same numbers, checked in the tests) without importing scipy.fft."""
+    target = int(target)
+    if target <= 6:
+        return max(target, 1)
+    best = 1 << (target - 1).bit_length()          # a power of two is always a candidate
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            # the smallest power of two that lifts p35 to the target
+            q = -(-target // p35)
+            cand = p35 << (q - 1).bit_length()
+            best = min(best, cand)
+            p35 *= 3
+        p5 *= 5
+    return best
 
 
 class RealFFT:
@@ -96,19 +119,19 @@ class RealFFT:
     ``backward(F)`` is its inverse for Hermitian data,
     ``f_j = sum_m F_m exp(2 pi i m j / M)`` over all ``m`` (no scaling).
 
-    The transforms are ``scipy.fft``'s ``rfft``/``irfft`` with pyfftw's
-    scipy.fft backend (``pyfftw.interfaces.scipy_fft``, FFTW plans cached)
-    when pyfftw is installed and the transform holds at least
-    :data:`PYFFTW_MIN_VALUES` numbers, scipy's own otherwise; both give the
-    same numbers to rounding.  pyfftw is imported by the first such ``RealFFT``.
+    The transforms are pyfftw's ``rfft``/``irfft`` (its scipy.fft interface,
+    ``pyfftw.interfaces.scipy_fft``, FFTW plans cached) when pyfftw is
+    installed and the transform holds at least :data:`PYFFTW_MIN_VALUES`
+    numbers, ``numpy.fft``'s otherwise; both give the same numbers to
+    rounding.  pyfftw is imported by the first such ``RealFFT``.
     """
 
     def __init__(self, n, rows):
         self.n = int(check_scalar("n", n, lo=1))
         self.rows = int(check_scalar("rows", rows, lo=1))
         fftw = _fftw() if fft_backend(self.n * self.rows) == "pyfftw" else None
-        self.backend = "scipy" if fftw is None else "pyfftw"
-        self._rfft, self._irfft = (scipy.fft.rfft, scipy.fft.irfft) if fftw is None else (
+        self.backend = "numpy" if fftw is None else "pyfftw"
+        self._rfft, self._irfft = (np.fft.rfft, np.fft.irfft) if fftw is None else (
             fftw.rfft, fftw.irfft)
 
     def forward(self, f):
@@ -147,7 +170,7 @@ class FourierDirichletBasis:
         Highest wavenumber ``N >= 1``.
     n_quad : int, optional
         Number of trapezoid points ``M``.  Default: the smallest FFT-friendly
-        size (``scipy.fft.next_fast_len``) with ``M > 4 N``, so that products
+        size (:func:`next_fast_len`) with ``M > 4 N``, so that products
         of up to four basis functions (degree <= 4 N) are integrated exactly.
         Larger values de-alias non-polynomial integrands further.
 
@@ -163,7 +186,7 @@ class FourierDirichletBasis:
         self.n_modes = _check_modes("n_modes", n_modes)
         N = self.n_modes
         if n_quad is None:
-            n_quad = scipy.fft.next_fast_len(4 * N + 1, real=True)
+            n_quad = next_fast_len(4 * N + 1)
         M = _check_modes("n_quad", n_quad)
         if M <= 4 * N:
             raise ValueError(f"n_quad = {n_quad!r} is outside the allowed range "
@@ -174,10 +197,6 @@ class FourierDirichletBasis:
         self.k = np.arange(1, N + 1)
         self.omega = _TWO_PI * self.k
         self._fft = {}
-        # index tables of the weighted products (see _products)
-        diff = self.k[:, None] - self.k[None, :]
-        self._dm, self._sp = np.abs(diff), self.k[:, None] + self.k[None, :]
-        self._sgn = np.sign(diff).astype(float)
 
     def __repr__(self):
         return f"FourierDirichletBasis(n_modes={self.n_modes}, n_quad={self.n_quad})"
@@ -311,6 +330,33 @@ class FourierDirichletBasis:
             return np.concatenate([C[..., 1:N + 1], S[..., 1:N + 1]], axis=-1) * np.tile(self.omega, 2)
         raise ValueError(f"deriv = {deriv!r} is not one of (0, 1)")
 
+    def toeplitz_hankel(self, X):
+        """Views ``(Te, To, Hk)`` of moment sequences ``X`` (shape ``(..., L)``, ``L > 2 N``).
+
+        For ``j, k = 1..N``: ``Te[..., j, k] = X_|j-k|`` (even Toeplitz),
+        ``To[..., j, k] = sgn(j - k) X_|j-k|`` (odd Toeplitz, for sine moments,
+        ``S_-m = -S_m``) and ``Hk[..., j, k] = X_{j+k}`` (Hankel), each of shape
+        ``(..., N, N)``: strided views of a copy of ``4 N`` numbers per sequence,
+        so that the weighted products below cost no gather of ``N^2`` indices.
+        Read-only.
+        """
+        N = self.n_modes
+        X = np.asarray(X, dtype=float)
+        ext = np.empty(X.shape[:-1] + (2, 2 * N - 1))   # X_|m| and sgn(m) X_|m|, m = 1-N..N-1
+        head = X[..., N - 1:0:-1]
+        ext[..., 0, :N - 1] = head
+        np.negative(head, out=ext[..., 1, :N - 1])
+        ext[..., 0, N - 1:] = ext[..., 1, N - 1:] = X[..., :N]
+        ext[..., 1, N - 1] = 0.0
+        st = ext.strides
+        # T[j, k] = ext[N - 1 + j - k]: rows step +1, columns -1 from the centre
+        T = as_strided(ext[..., N - 1:], ext.shape[:-1] + (N, N), st + (-st[-1],),
+                       writeable=False)
+        Xh = np.ascontiguousarray(X[..., 2:2 * N + 1])
+        sh = Xh.strides
+        Hk = as_strided(Xh, Xh.shape[:-1] + (N, N), sh + (sh[-1],), writeable=False)
+        return T[..., 0, :, :], T[..., 1, :, :], Hk
+
     def _products(self, C, S):
         """Weighted products of sines and cosines of wavenumbers 1..N.
 
@@ -320,10 +366,9 @@ class FourierDirichletBasis:
         ``SC = int w sin_j cos_k = (S_{j+k} + sgn(j-k) S_|j-k|) / 2``.
         Needs moments up to ``2 N`` (guaranteed by ``M > 4 N``).
         """
-        Cm, Cp = C[..., self._dm], C[..., self._sp]
-        SS, CC = 0.5 * (Cm - Cp), 0.5 * (Cm + Cp)
-        SC = 0.5 * (S[..., self._sp] + self._sgn * S[..., self._dm])
-        return SS, CC, SC
+        Tc, _, Hc = self.toeplitz_hankel(C)
+        _, Ts, Hs = self.toeplitz_hankel(S)
+        return 0.5 * (Tc - Hc), 0.5 * (Tc + Hc), 0.5 * (Hs + Ts)
 
     def weighted_gram(self, C, S, deriv_left, deriv_right):
         """``int w phi_a^(dl) phi_b^(dr) dx`` for all pairs, from moments of w.

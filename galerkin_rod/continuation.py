@@ -309,9 +309,10 @@ def _checked_int(name, value):
 
 
 # ============================================================================ Newton
-#: below this size :func:`newton_equilibria` keeps the bordered Jacobians and solves them as
-#: one stack each step (one LAPACK call; Python overhead dominates there), above it LU factors.
-_BATCHED_BELOW = 64
+#: :func:`newton_equilibria` keeps the bordered Jacobians and solves each step's systems as one
+#: stack (``numpy.linalg.solve``, one LAPACK loop): on the canonical 4- and 40-amplitude jobs
+#: (N = 24 and the 2N error check, n = 97 and 193) within 5 % of LU factors reused by chord
+#: steps, and it does not import scipy.linalg (165 ms of a fresh process; 2026-12-16).
 
 
 @single_threaded_blas
@@ -381,8 +382,8 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     (``d.gradient_batch``: one grid evaluation), their bordered Jacobians
     likewise (``d.hessian_batch``, ``d.gradient_sigma_batch``), only for the
     targets that need one.  Each target's Jacobian is kept and *reused* (a
-    chord step; small systems are solved as one stack, larger ones from LU
-    factors) while its residual at least halves; a slower or rejected chord
+    chord step; the systems of a step are solved as one stack) while its
+    residual at least halves; a slower or rejected chord
     step refreshes it, and a rejected step with a fresh Jacobian is halved
     (up to 5 times).
     After reaching ``tol`` a target takes up to ``polish_steps`` extra
@@ -412,8 +413,7 @@ def newton_equilibria(d, A0, sigma0, etas, *, tol=1e-10, max_iter=15, polish_ste
     ell = amplitude_vector(d)
     out = bordered_newton_batch(d, np.column_stack([A0, sigma0]), np.append(ell, 0.0),
                                 lambda idx, Zi: Zi[:, :n] @ ell - etas[idx], tol=tol,
-                                max_iter=max_iter, polish_steps=polish_steps,
-                                solver=DENSE if n < _BATCHED_BELOW else LU)
+                                max_iter=max_iter, polish_steps=polish_steps, solver=DENSE)
     return [equilibrium_result(o, n, float(e)) for o, e in zip(out, etas)]
 
 

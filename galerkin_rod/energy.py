@@ -47,7 +47,6 @@ import math
 from functools import lru_cache
 
 import numpy as np
-import scipy.linalg.lapack
 
 from . import _kernels
 from .params import Params
@@ -694,10 +693,12 @@ class _JetPlan:
             r_, c_, v_ = zip(*ents)
             I_A -= np.bincount(np.array(r_) * n + np.array(c_), weights=v_,
                                minlength=n * n).reshape(n, n)
-        # the inverse of the unit lower triangular I - A (dtrtri keeps the zero upper triangle)
-        T, info = scipy.linalg.lapack.dtrtri(I_A, lower=1)
-        if info != 0:                        # pragma: no cover - unit diagonal: never singular
-            T = np.linalg.inv(I_A)
+        # the inverse of the unit lower triangular I - A by forward substitution, row by row
+        # (T = I + A T; exact zeros above the diagonal; n is the graph size, about 20)
+        T = np.eye(n)
+        A = np.eye(n) - I_A
+        for i in range(1, n):
+            T[i, :i] = A[i, :i] @ T[:i, :i]
         C = np.zeros((6, n))
         for r, terms in enumerate(list(out0) + list(out1)):
             for f, i, b in terms:

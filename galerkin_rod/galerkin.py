@@ -37,13 +37,11 @@ from typing import NamedTuple
 import math
 
 import numpy as np
-import scipy.linalg
-from scipy.linalg.lapack import dgesv as _dgesv, dpotrf as _dpotrf
 
 from . import _kernels
 from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
-from .basis import FourierDirichletBasis, LegendreDirichletBasis
+from .basis import FourierDirichletBasis, LegendreDirichletBasis, next_fast_len
 from .energy import EnergyDensity
 from .extrema import local_minimum
 from .params import Params, check_int, check_scalar, check_vector
@@ -86,6 +84,10 @@ FFT_CROSSOVER_N = 48
 #: N = 16, T = 4; FFT 1.2-1.8 times faster at N = 24-48, T = 4 and 1.5-2.6 times at
 #: N = 16-48, T = 35).
 BATCH_FFT_WORK = 96
+#: :meth:`GalerkinRod.hessian_batch` assembles FFT Hessians this many states at a time: at
+#: N = 16-48 and T = 40 chunks of 8 were 1.3-2 times faster than one pass over the batch (the
+#: temporaries of a whole batch leave the cache), and no slower than 1-4 (2026-12-16).
+HESSIAN_CHUNK = 8
 
 
 TRANSFORMS = ("auto", "dense", "fft")
@@ -154,8 +156,7 @@ def _guard_size(n_modes, n_quad):
 
 def _default_n_quad(n_modes):
     """The quadrature size :class:`FourierDirichletBasis` picks by default (checked in the tests)."""
-    import scipy.fft
-    return scipy.fft.next_fast_len(4 * n_modes + 1, real=True)
+    return next_fast_len(4 * n_modes + 1)
 
 
 def _bytes_text(n):
@@ -251,17 +252,79 @@ def _fft_hessians(basis, C, S):
     """Hessians from the moments ``C``, ``S`` (shape ``(..., 6, M//2 + 1)``, rows as _PAIRS).
 
     The Toeplitz-plus-Hankel route of the ``"fft"`` transform; leading axes
-    are batch axes (one state or a batch of states).
+    are batch axes (one state or a batch of states).  With ``vv``, ``vd``,
+    ``dd`` the weighted Gram matrices of the values and derivatives of the
+    basis (:meth:`FourierDirichletBasis.weighted_gram`, weight ``d_r`` of
+    pair ``r``)::
+
+        H_xx = vv(d_0) + vd(d_1) + vd(d_1)^T + dd(d_2),
+        H_xt = vd(d_3) + dd(d_4),      H_tt = dd(d_5),
+
+    assembled block by block from Toeplitz and Hankel *views* of combined
+    moment sequences (:meth:`FourierDirichletBasis.toeplitz_hankel`), without
+    forming the Gram matrices: a product ``w_k w_l`` of wavenumbers stays an
+    elementwise factor, while the pair ``X w_l + X^T w_k`` of the symmetric
+    blocks folds into the sequences (``w_k + w_l`` and ``w_k - w_l`` are
+    ``2 pi`` times ``k + l`` and ``k - l``: a Hankel and a Toeplitz index).
+    The same numbers as the Gram route to rounding (``tests/test_galerkin.py``
+    checks both against the dense quadrature), 2-4 times faster.
     """
-    n = basis.dim
-    vv = basis.weighted_gram(C[..., 0, :], S[..., 0, :], 0, 0)
-    vd = basis.weighted_gram(C[..., [1, 3], :], S[..., [1, 3], :], 0, 1)
-    dd = basis.weighted_gram(C[..., [2, 4, 5], :], S[..., [2, 4, 5], :], 1, 1)
+    N, n = basis.n_modes, basis.dim
+    w = basis.omega
+    ww = np.multiply.outer(w, w)
+    k = slice(1, N + 1)
+    pm = np.pi * np.arange(C.shape[-1])
+    # combined sequences: 0, 1 for H_xx (sine rows), 2, 3 for H_xx (mixed), 4-9 = d_3..d_5 / 2
+    E = np.empty(C.shape[:-2] + (10, C.shape[-1]))
+    E[..., 0, :] = 0.5 * C[..., 0, :] - pm * S[..., 1, :]
+    E[..., 1, :] = 0.5 * C[..., 2, :]
+    E[..., 2, :] = 0.5 * S[..., 0, :] + pm * C[..., 1, :]
+    E[..., 3, :] = 0.5 * S[..., 2, :]
+    E[..., 4:10:2, :] = 0.5 * C[..., 3:6, :]
+    E[..., 5:10:2, :] = 0.5 * S[..., 3:6, :]
+    Te, To, Hk = basis.toeplitz_hankel(E)
+    te, to, hk = (lambda r, V=V: V[..., r, :, :] for V in (Te, To, Hk))
     H = np.empty(C.shape[:-2] + (2 * n, 2 * n))
-    H[..., :n, :n] = vv + vd[..., 0, :, :] + np.swapaxes(vd[..., 0, :, :], -1, -2) + dd[..., 0, :, :]
-    H[..., :n, n:] = vd[..., 1, :, :] + dd[..., 1, :, :]
+    xs, xc, ts, tc = slice(0, N), slice(N, n), slice(n, n + N), slice(n + N, 2 * n)
+    # H_xx: sine-sine, sine-cosine, cosine-cosine (symmetric)
+    out = H[..., xs, xs]
+    np.subtract(te(0), hk(0), out=out)
+    t = te(1) + hk(1)
+    t *= ww
+    out += t
+    out = H[..., xs, xc]
+    np.add(hk(2), to(2), out=out)
+    np.negative(out, out=out)
+    out += (S[..., 0, k] + C[..., 1, k] * w)[..., :, None]
+    t = hk(3) - to(3)
+    t *= ww
+    out += t
+    out = H[..., xc, xc]
+    np.add(te(0), hk(0), out=out)
+    vec = S[..., 1, k] * w - C[..., 0, k]
+    out += vec[..., :, None] + (vec + C[..., 0, :1])[..., None, :]
+    t = te(1) - hk(1)
+    t *= ww
+    out += t
+    H[..., xc, xs] = np.swapaxes(H[..., xs, xc], -1, -2)
+    # H_xt, block by block: (p3 + vec_l) w_l + p4 w_k w_l
+    for out, p3, p4, vec in ((H[..., xs, ts], hk(5) + to(5), te(6) + hk(6), None),
+                             (H[..., xs, tc], te(4) - hk(4), hk(7) - to(7), None),
+                             (H[..., xc, ts], -(te(4) + hk(4)), hk(7) + to(7), C[..., 3, k]),
+                             (H[..., xc, tc], to(5) - hk(5), te(6) - hk(6), S[..., 3, k])):
+        np.multiply(p4, ww, out=out)
+        if vec is not None:
+            p3 += vec[..., None, :]
+        p3 *= w
+        out += p3
     H[..., n:, :n] = np.swapaxes(H[..., :n, n:], -1, -2)
-    H[..., n:, n:] = dd[..., 2, :, :]
+    # H_tt
+    for out, op, a, b in ((H[..., ts, ts], np.add, te(8), hk(8)),
+                          (H[..., ts, tc], np.subtract, hk(9), to(9)),
+                          (H[..., tc, tc], np.subtract, te(8), hk(8))):
+        op(a, b, out=out)
+        out *= ww
+    H[..., tc, ts] = np.swapaxes(H[..., ts, tc], -1, -2)
     return H
 
 
@@ -381,6 +444,7 @@ def pencil_spectrum(H0, H1, basis, n):
         If ``H0`` is not positive definite, or the pencil has fewer than
         ``n`` positive critical values.
     """
+    import scipy.linalg                 # the fallback of _critical only: not on the first call
     n = int(check_scalar("n", n, lo=1))
     try:
         lam, vec = scipy.linalg.eigh(H1, H0)
@@ -426,8 +490,9 @@ def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
         H = H0 + sigma * H1
         rhs[:n] = H @ v
         J[:n, :n], J[:n, n] = H, H1 @ v
-        _, _, step, info = _dgesv(J, rhs)          # LAPACK directly: numpy's wrapper costs more
-        if info != 0:
+        try:
+            step = np.linalg.solve(J, rhs)
+        except np.linalg.LinAlgError:
             return None
         size = float(np.abs(step).max())
         if not np.isfinite(size):
@@ -440,7 +505,9 @@ def _certified_null_pair(H0, H1, candidate, shrink=1e-7, max_steps=6):
     res = float(np.linalg.norm((H0 + sigma * H1) @ v) / (scale * np.linalg.norm(v)))
     if not (res <= 1e-12 and sigma > 0.0):
         return None
-    if _dpotrf(H0 + sigma * (1.0 - shrink) * H1)[1] != 0:      # not positive definite
+    try:                                    # Cholesky: positive definite, or not
+        np.linalg.cholesky(H0 + sigma * (1.0 - shrink) * H1)
+    except np.linalg.LinAlgError:
         return None
     return float(sigma), v, res
 
@@ -705,7 +772,14 @@ class GalerkinRod:
             return self._ops.bilinear_batch(d)
         _, M, T = d.shape
         C, S = self.basis.quad_coefficients(np.moveaxis(d, 2, 0).reshape(6 * T, M))
-        return _fft_hessians(self.basis, C.reshape(T, 6, -1), S.reshape(T, 6, -1))
+        C, S = C.reshape(T, 6, -1), S.reshape(T, 6, -1)
+        if T <= HESSIAN_CHUNK:
+            return _fft_hessians(self.basis, C, S)
+        H = np.empty((T, self.size, self.size))
+        for t in range(0, T, HESSIAN_CHUNK):        # temporaries of a few states stay in cache
+            H[t:t + HESSIAN_CHUNK] = _fft_hessians(self.basis, C[t:t + HESSIAN_CHUNK],
+                                                   S[t:t + HESSIAN_CHUNK])
+        return H
 
     def hessian_sigma(self, a):
         """``d/dsigma`` of the Hessian: the matrix of ``d^2 E_sigma`` (eq. (fab))."""

@@ -78,6 +78,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import _blas
+
 __all__ = ["NewtonResult", "Policy", "SCALAR", "POLISHED", "BATCHED", "DENSE", "LU", "BROYDEN",
            "Banded",
            "solve", "newton", "bordered_newton", "bordered_newton_batch", "residual_scale",
@@ -192,6 +194,7 @@ class _LU(Dense):
     @staticmethod
     def factor(J):
         import scipy.linalg
+        _blas.refresh()                 # scipy's own BLAS, if this import loaded it: one thread
         return scipy.linalg.lu_factor(J, check_finite=False)
 
     @staticmethod
@@ -234,6 +237,7 @@ class Banded:
 
     def solve(self, factors, R):
         import scipy.linalg
+        _blas.refresh()
         out = np.empty_like(R)
         for k, ((ab, col, row), r) in enumerate(zip(factors, R)):
             x = scipy.linalg.solve_banded(self.bands, ab, np.column_stack([r[:-1], col]),

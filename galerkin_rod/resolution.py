@@ -177,6 +177,15 @@ def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     points, whose route from small amplitudes would find the other state at a folded
     amplitude, and cost a march at 2N modes per point).  ``inf`` where the larger basis has no
     continuum state at that amplitude (Newton fails or ellipticity is lost).
+
+    The batched solve is the library's (:func:`~galerkin_rod.continuation.newton_equilibria`,
+    one polish step): from a start this close Newton converges quadratically (one step takes
+    the canonical 2N residuals from 2e-6 to 2e-12), and the polish step is not optional: a
+    start already within the Newton tolerance can still carry a sigma error above
+    :func:`sigma_floor` where sigma is weakly determined by the gradient (eps = 0.005,
+    gamma = 0.03: residual 8e-18, tolerance 7e-15, polishing moves sigma by 1.4e-12, the
+    bound by 68 %).  ``tests/test_resolution.py`` checks the bounds against those of a fully
+    polished 2N solve over the parameter box.
     """
     from .continuation import newton_equilibria
     from .galerkin import GalerkinRod

@@ -123,18 +123,41 @@ def test_legendre_projection_exact_for_polynomials():
     np.testing.assert_allclose(b.vandermonde(xo) @ c, f(xo), atol=1e-14)
 
 
+def test_next_fast_len_is_scipys():
+    """The quadrature sizes do not depend on whether scipy.fft is imported."""
+    import scipy.fft
+    from galerkin_rod.basis import next_fast_len
+    for n in range(1, 5001):
+        assert next_fast_len(n) == scipy.fft.next_fast_len(n, real=True), n
+    for n in (8191, 10**5 + 1, 2**20 + 1, 3**13 + 1):
+        assert next_fast_len(n) == scipy.fft.next_fast_len(n, real=True), n
+
+
+@given(MODES, st.integers(0, 10**6))
+def test_toeplitz_hankel_views_are_the_index_formulas(n, seed):
+    b = FourierDirichletBasis(n)
+    X = np.random.default_rng(seed).standard_normal((2, 3, 2 * n + 3))
+    Te, To, Hk = b.toeplitz_hankel(X)
+    j = np.arange(1, n + 1)
+    d, s = j[:, None] - j[None, :], j[:, None] + j[None, :]
+    np.testing.assert_array_equal(Te, X[..., np.abs(d)])
+    np.testing.assert_array_equal(To, np.sign(d) * X[..., np.abs(d)])
+    np.testing.assert_array_equal(Hk, X[..., s])
+    assert not (Te.flags.writeable or To.flags.writeable or Hk.flags.writeable)
+
+
 def test_realfft_backends_agree(monkeypatch):
-    """Small transforms run on scipy (pyfftw is not faster there and costs 0.27 s to import),
+    """Small transforms run on numpy.fft (pyfftw is not faster there and costs 0.27 s to import),
     large ones on pyfftw when installed; both agree with numpy."""
     rng = np.random.default_rng(3)
-    assert RealFFT(40, 2).backend == "scipy"
+    assert RealFFT(40, 2).backend == "numpy"
     rows, n = 4, basis_mod.PYFFTW_MIN_VALUES // 4
     f = rng.standard_normal((rows, n))
     out = {}
-    for name in ("pyfftw", "scipy"):
+    for name in ("pyfftw", "numpy"):
         if name == "pyfftw" and basis_mod.fft_backend(rows * n) != "pyfftw":
             continue
-        if name == "scipy":
+        if name == "numpy":
             monkeypatch.setattr(basis_mod, "_FFTW", False)
         t = RealFFT(n, rows)
         assert t.backend == name
@@ -143,7 +166,7 @@ def test_realfft_backends_agree(monkeypatch):
         np.testing.assert_allclose(t.backward(F), f, atol=1e-12)
         np.testing.assert_allclose(F, np.fft.rfft(f, axis=-1) / n, atol=1e-14)
     if len(out) == 2:
-        np.testing.assert_allclose(out["pyfftw"], out["scipy"], atol=1e-14)
+        np.testing.assert_allclose(out["pyfftw"], out["numpy"], atol=1e-14)
 
 
 @pytest.mark.parametrize("kwargs, word", [

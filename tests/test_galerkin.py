@@ -48,6 +48,23 @@ def test_gradient_and_hessian_vs_finite_differences(surface, transform):
     np.testing.assert_array_equal(H2, H)
 
 
+@given(n=st.integers(1, 40), T=st.integers(1, 20), seed=st.integers(0, 10**6))
+@settings(max_examples=_examples(0.4), deadline=None)
+def test_fft_hessians_of_any_weights_equal_the_dense_quadrature(n, T, seed):
+    """The Toeplitz-plus-Hankel assembly (one state, a batch, in chunks) against the dense
+    ``sum_ij B_i^T W diag(d_ij) B_j`` for arbitrary weights, not only those of a state."""
+    from galerkin_rod import galerkin
+    rod = GalerkinRod(CANONICAL, n)
+    d = np.random.default_rng(seed).standard_normal((6, rod.basis.n_quad, T))
+    ref = rod._ops.bilinear_batch(d)
+    C, S = rod.basis.quad_coefficients(np.moveaxis(d, 2, 0).reshape(6 * T, -1))
+    got = galerkin._fft_hessians(rod.basis, C.reshape(T, 6, -1), S.reshape(T, 6, -1))
+    scale = (2 * math.pi * n) ** 2
+    assert np.abs(got - ref).max() <= 1e-13 * scale
+    one = galerkin._fft_hessians(rod.basis, C[:6], S[:6])
+    assert np.abs(one - ref[0]).max() <= 1e-13 * scale
+
+
 @pytest.mark.parametrize("surface", SURFACES)
 @given(n=st.integers(1, 20), seed=st.integers(0, 10**6))
 @settings(max_examples=_examples(0.4))
@@ -316,6 +333,46 @@ def test_wrong_candidates_fall_back_to_the_pencil(monkeypatch):
     rod = GalerkinRod(CANONICAL, 6)
     assert rod.sigma_c() == pytest.approx(sc, rel=1e-13)
     np.testing.assert_allclose(rod.critical_vector(), v, atol=1e-12)
+
+
+def test_single_threaded_blas_limits_a_blas_loaded_during_the_call():
+    """scipy.linalg (its own OpenBLAS) is imported lazily, possibly inside a decorated call:
+    the next nested decorated call, or refresh(), limits it too, and the exit restores it."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    code = """
+import galerkin_rod._blas as b
+from threadpoolctl import ThreadpoolController
+import sys
+assert "scipy.linalg" not in sys.modules
+counts = lambda: {l.filepath: l.get_num_threads()
+                  for l in ThreadpoolController().select(user_api="blas").lib_controllers}
+
+@b.single_threaded_blas
+def nested():
+    return counts()
+
+@b.single_threaded_blas
+def outer():
+    import scipy.linalg
+    loaded = counts()
+    return loaded, nested()
+
+before_scipy = counts()
+loaded, inside = outer()
+new = set(loaded) - set(before_scipy)
+assert new, (loaded, before_scipy)
+assert set(inside.values()) == {1}, inside
+after = counts()
+assert all(after[f] == loaded[f] for f in new), (after, loaded)
+print("ok", len(new), max(loaded.values()))
+"""
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={"PYTHONPATH": str(root), "PATH": "", "OPENBLAS_NUM_THREADS": "2"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("ok")
 
 
 def test_single_threaded_blas_is_reentrant_and_restores():
