@@ -248,11 +248,11 @@ class _DenseOperators:
         return H
 
 
-def _fft_hessians(basis, C, S):
+def _fft_hessians(basis, C, S, out=None):
     """Hessians from the moments ``C``, ``S`` (shape ``(..., 6, M//2 + 1)``, rows as _PAIRS).
 
     The Toeplitz-plus-Hankel route of the ``"fft"`` transform; leading axes
-    are batch axes (one state or a batch of states).  With ``vv``, ``vd``,
+    are batch axes (one state or a batch of states); written into ``out`` if given.  With ``vv``, ``vd``,
     ``dd`` the weighted Gram matrices of the values and derivatives of the
     basis (:meth:`FourierDirichletBasis.weighted_gram`, weight ``d_r`` of
     pair ``r``)::
@@ -284,7 +284,7 @@ def _fft_hessians(basis, C, S):
     E[..., 5:10:2, :] = 0.5 * S[..., 3:6, :]
     Te, To, Hk = basis.toeplitz_hankel(E)
     te, to, hk = (lambda r, V=V: V[..., r, :, :] for V in (Te, To, Hk))
-    H = np.empty(C.shape[:-2] + (2 * n, 2 * n))
+    H = np.empty(C.shape[:-2] + (2 * n, 2 * n)) if out is None else out
     xs, xc, ts, tc = slice(0, N), slice(N, n), slice(n, n + N), slice(n + N, 2 * n)
     # H_xx: sine-sine, sine-cosine, cosine-cosine (symmetric)
     out = H[..., xs, xs]
@@ -777,8 +777,8 @@ class GalerkinRod:
             return _fft_hessians(self.basis, C, S)
         H = np.empty((T, self.size, self.size))
         for t in range(0, T, HESSIAN_CHUNK):        # temporaries of a few states stay in cache
-            H[t:t + HESSIAN_CHUNK] = _fft_hessians(self.basis, C[t:t + HESSIAN_CHUNK],
-                                                   S[t:t + HESSIAN_CHUNK])
+            _fft_hessians(self.basis, C[t:t + HESSIAN_CHUNK], S[t:t + HESSIAN_CHUNK],
+                          out=H[t:t + HESSIAN_CHUNK])
         return H
 
     def hessian_sigma(self, a):

@@ -39,6 +39,7 @@ modes; or a basis has no equilibrium where the smaller one had one.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 
@@ -165,6 +166,30 @@ class _FixedNErrors:
         return float(self.values[int(np.argmin(np.abs(self.etas - eta)))])
 
 
+#: Bases twice as large kept per thread for :func:`fixed_n_error` (the most recent ones): a
+#: rod's straight-state pencil and its certified critical pair cost 2.5 ms at 48 modes, a
+#: quarter of a 4-amplitude ``equilibria`` call, and repeated calls ask for the same one.
+FINE_RODS = 4
+_FINE = threading.local()
+
+
+def _fine_rod(d):
+    """The basis twice as large as ``d``'s (same parameters and surface), reused per thread
+    (a rod caches its last evaluations, so it is not shared between threads)."""
+    from .galerkin import GalerkinRod
+    key = (d.params, 2 * d.n_modes, d.surface)
+    cache = getattr(_FINE, "rods", None)
+    if cache is None:
+        cache = _FINE.rods = {}
+    rod = cache.pop(key, None)
+    if rod is None:
+        rod = GalerkinRod(d.params, 2 * d.n_modes, surface=d.surface)
+        while len(cache) >= FINE_RODS:
+            cache.pop(next(iter(cache)))
+    cache[key] = rod                    # most recent last
+    return rod
+
+
 def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     """Continuum error bounds of sigma answers of the fixed basis ``d`` at ``etas``.
 
@@ -188,9 +213,8 @@ def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     polished 2N solve over the parameter box.
     """
     from .continuation import newton_equilibria
-    from .galerkin import GalerkinRod
     etas, sigmas = np.atleast_1d(np.asarray(etas, dtype=float)), np.atleast_1d(sigmas)
-    fine = GalerkinRod(d.params, 2 * d.n_modes, surface=d.surface)
+    fine = _fine_rod(d)
     ref = np.full(etas.size, math.nan)
     if A is not None and hasattr(d, "embed") and etas.size:
         A0 = np.array([d.embed(a, fine.n_modes) for a in np.atleast_2d(A)])

@@ -40,6 +40,19 @@ def test_the_cli_sigma_c_loads_no_heavy_dependency():
     assert loaded_after(code) == []
 
 
+def test_equilibria_at_the_default_size_load_no_scipy():
+    """The first call of the amplitude jobs (with their 2N error bars) runs on numpy alone:
+    scipy.linalg and scipy.fft cost a fresh process 165 and 60-100 ms of imports."""
+    code = ("import sys, galerkin_rod as gr\n"
+            "q = gr.GalerkinRod(gr.CANONICAL).equilibria([0.02, 0.05, 0.08, 0.1])\n"
+            "assert all(e.sigma_error < 1e-9 for e in q)\n"
+            "print('scipy' if 'scipy' in sys.modules else '')")
+    assert loaded_after(code) == []
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                         check=True, env={"PYTHONPATH": str(ROOT), "PATH": ""})
+    assert out.stdout.strip() == ""
+
+
 def test_the_default_rod_loads_neither_pyfftw_nor_matplotlib():
     got = loaded_after("import galerkin_rod as gr; gr.GalerkinRod(gr.CANONICAL).pitchfork()")
     assert "scipy.linalg" in got                     # the probe sees what is loaded

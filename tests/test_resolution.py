@@ -10,6 +10,7 @@ import warnings
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 import galerkin_rod as gr
 from galerkin_rod import CANONICAL, EquilibriumError, GalerkinRod, Params
@@ -198,6 +199,42 @@ def test_fixed_basis_never_returns_a_non_elliptic_state(p):
                 continue
             for q in eqs:
                 assert r.legendre_margin(q.a, q.sigma) > 0
+
+
+@given(box_params(), st.sampled_from([8, 12, 16, 24]), st.floats(0.1, 1.0))
+@settings(max_examples=examples(2.0))
+def test_fixed_n_bounds_equal_those_of_a_fully_polished_2n_solve(p, n, frac):
+    """The 2N answers behind fixed_n_error (one batched Newton solve from the embedded states,
+    the library's tolerance and one polish step) give the bounds of a 2N solve polished to
+    roundoff (8 polish steps) to 1 % (measured: identical over 450 amplitudes; without the
+    polish step 68 % at eps = 0.005, gamma = 0.03, where the residual barely fixes sigma)."""
+    from galerkin_rod.continuation import newton_equilibria
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rod, reach = GalerkinRod(p, n), None
+        assume(float(gr.sigma_c(p)) < 0.98)
+        try:
+            reach = rod.series().validity()
+        except (ValueError, np.linalg.LinAlgError):
+            assume(False)
+        assume(np.isfinite(reach) and reach > 1e-6)
+        etas = np.array([0.3, 0.7, 1.0]) * frac * reach
+        try:
+            eqs = rod.equilibria(etas, check=False)
+        except EquilibriumError:
+            assume(False)
+        A, s = np.array([q.a for q in eqs]), np.array([q.sigma for q in eqs])
+        bounds = fixed_n_error(rod, etas, s, A, own_route=False)
+        fine = GalerkinRod(p, 2 * n)
+        full = newton_equilibria(fine, np.array([rod.embed(a, 2 * n) for a in A]), s, etas,
+                                 polish_steps=8)
+        scale = max(rod.residual_scale, fine.residual_scale)
+        for b, r, si in zip(bounds, full, s):
+            if not (r.converged and fine.legendre_margin(r.a, r.sigma) > 0):
+                assert b == math.inf
+                continue
+            ref = estimate_error((n, 2 * n), (si, r.sigma), scale)
+            assert abs(b - ref) <= 0.01 * ref, (b, ref)
 
 
 # ------------------------------------------------------------- branches the basis loses
