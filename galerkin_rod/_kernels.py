@@ -16,13 +16,23 @@ from __future__ import annotations
 import numpy as np
 
 
+#: :func:`monomials` of at least this many values fills its matrix row by row (one pass per
+#: monomial, no temporaries); below, three vectorised gathers.  Measured on the 22 monomials of
+#: the Galerkin partials (2026-12-16): 100 values 15 us gathered against 23 us row by row, 800
+#: equal, 4000 and 8000 (a batch of 40 states) 490 and 1350 us against 86 and 152 us.
+MONOMIAL_ROWS_FROM = 512
+_ROW_PLANS = {}
+
+
 def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
     """Matrix ``mu^E[r, 0] p^E[r, 1] q^E[r, 2]``, shape ``(len(E), mu.size)``.
 
     ``mu``, ``p``, ``q``: 1-D arrays of one size and dtype (float64, or long double for
     the extended-precision levels of the first integrals); ``kmin <= 0 <= kmax`` bound
     ``E[:, 0]``, ``pmax``, ``qmax`` bound ``E[:, 1]``, ``E[:, 2]`` (``q`` is not read
-    when ``qmax`` is 0).  Power tables by repeated multiplication, then three gathers.
+    when ``qmax`` is 0).  Power tables by repeated multiplication, then each row the
+    product of a power of ``mu`` and one of the distinct ``p^i q^j`` (large arrays,
+    :data:`MONOMIAL_ROWS_FROM`) or three gathers (small ones).
     """
     size = mu.size
     table = np.empty((kmax - kmin + 1, size), dtype=mu.dtype)
@@ -30,16 +40,34 @@ def monomials(E, kmin, kmax, pmax, qmax, mu, p, q):
     if kmax > 0:
         table[1 - kmin] = mu
         for k in range(2, kmax + 1):
-            table[k - kmin] = table[k - 1 - kmin] * mu
+            np.multiply(table[k - 1 - kmin], mu, out=table[k - kmin])
     if kmin < 0:
-        table[-1 - kmin] = 1.0 / mu
+        np.divide(1.0, mu, out=table[-1 - kmin])
         for k in range(-2, kmin - 1, -1):
-            table[k - kmin] = table[k + 1 - kmin] * table[-1 - kmin]
-    B = table[E[:, 0] - kmin]
-    if pmax > 0:
-        B *= powers(p, pmax)[E[:, 1]]
-    if qmax > 0:
-        B *= powers(q, qmax)[E[:, 2]]
+            np.multiply(table[k + 1 - kmin], table[-1 - kmin], out=table[k - kmin])
+    P = powers(p, pmax) if pmax > 0 else None
+    Q = powers(q, qmax) if qmax > 0 else None
+    if size < MONOMIAL_ROWS_FROM:
+        B = table[E[:, 0] - kmin]
+        if P is not None:
+            B *= P[E[:, 1]]
+        if Q is not None:
+            B *= Q[E[:, 2]]
+        return B
+    key = (E.tobytes(), kmin)
+    plan = _ROW_PLANS.get(key)
+    if plan is None:                      # (row, mu power row, p power, q power); few sets
+        plan = _ROW_PLANS[key] = [(r, k - kmin, i, j) for r, (k, i, j) in enumerate(E.tolist())]
+    B = np.empty((len(E), size), dtype=mu.dtype)
+    pq = {}
+    for r, k, i, j in plan:
+        if i == j == 0:
+            B[r] = table[k]
+            continue
+        f = pq.get((i, j))
+        if f is None:
+            f = pq[(i, j)] = P[i] * Q[j] if i and j else P[i] if i else Q[j]
+        np.multiply(table[k], f, out=B[r])
     return B
 
 

@@ -21,6 +21,23 @@ def test_monomials_kernel_matches_powers():
     np.testing.assert_allclose(B, expect, rtol=1e-15)
 
 
+@pytest.mark.parametrize("size", [3, _kernels.MONOMIAL_ROWS_FROM - 1, _kernels.MONOMIAL_ROWS_FROM,
+                                  5000])
+@pytest.mark.parametrize("dtype", [np.float64, np.longdouble])
+def test_monomials_small_and_large_arrays_match_powers(size, dtype):
+    """Both evaluation orders (gathers below MONOMIAL_ROWS_FROM values, row by row above),
+    keeping the dtype (long double for the first integrals)."""
+    E = np.array([[-3, 0, 0], [1, 2, 0], [3, 2, 1], [0, 0, 2], [0, 0, 0], [2, 1, 1], [-1, 0, 1]],
+                 dtype=np.int64)
+    rng = np.random.default_rng(size)
+    mu, p, q = (np.asarray(v, dtype=dtype) for v in
+                (rng.uniform(0.5, 2.0, size), rng.normal(size=size), rng.normal(size=size)))
+    B = _kernels.monomials(E, -3, 3, 2, 2, mu, p, q)
+    assert B.dtype == dtype and B.shape == (len(E), size)
+    expect = np.array([mu ** e0 * p ** e1 * q ** e2 for e0, e1, e2 in E])
+    assert np.all(np.abs(B - expect) <= 8 * np.finfo(dtype).eps * np.abs(expect))
+
+
 @given(st.integers(1, 7), st.integers(0, 2 ** 31 - 1))
 def test_jet_conv_is_the_cauchy_sum(k, seed):
     rng = np.random.default_rng(seed)
