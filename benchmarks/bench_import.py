@@ -5,6 +5,12 @@ Targets (issue 12, item 4), each against ``import numpy`` in a fresh process:
 * ``import galerkin_rod`` at most 3 times ``import numpy``;
 * ``galerkin-rod sigma-c --eps 0.1 --alpha 0.2 --gamma 5`` at most 5 times.
 
+Also measured (no target of its own; issue 12, item 6 times it against AUTO-07p in
+``bench_peers.py``): ``first_call``, a one-off script's amplitude job
+``GalerkinRod(CANONICAL).equilibria([0.02, 0.05, 0.08, 0.1])`` (with its 2N error bars),
+and the heavy modules it loads (``loaded_by_first_call``: none of scipy, pyfftw,
+matplotlib, dask).
+
 Two measures, interleaved over ``ROUNDS`` rounds (every sample a new interpreter):
 
 * ``wall``: wall time of ``python -c "import X"`` (interpreter start included, as a user
@@ -35,12 +41,25 @@ OUT = ROOT / "benchmarks" / "results"
 ROUNDS = 15
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 CLI = ["-m", "galerkin_rod.cli", "sigma-c", "--eps", "0.1", "--alpha", "0.2", "--gamma", "5"]
+FIRST_CALL = ("import galerkin_rod as gr\n"
+              "gr.GalerkinRod(gr.CANONICAL).equilibria([0.02, 0.05, 0.08, 0.1])")
 JOBS = {
     "python": ["-c", "pass"],
     "numpy": ["-c", "import numpy"],
     "galerkin_rod": ["-c", "import galerkin_rod"],
     "cli_sigma_c": CLI,
+    "first_call": ["-c", FIRST_CALL],
 }
+HEAVY = ("scipy", "scipy.linalg", "scipy.fft", "scipy.optimize", "scipy.sparse", "pyfftw", "dask",
+         "matplotlib")
+
+
+def loaded_by_first_call():
+    """The HEAVY modules in ``sys.modules`` after :data:`FIRST_CALL` (a fresh interpreter)."""
+    code = f"{FIRST_CALL}\nimport sys\nprint(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+    out = subprocess.run([sys.executable, "-c", "import json\n" + code], env=ENV, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def wall(args):
@@ -87,6 +106,8 @@ def main():
         / (med["numpy"] - med["python"]),
         ratio_wall_minus_startup_cli_to_numpy=(med["cli_sigma_c"] - med["python"])
         / (med["numpy"] - med["python"]),
+        ratio_wall_first_call_to_numpy=med["first_call"] / med["numpy"],
+        loaded_by_first_call=loaded_by_first_call(),
         targets=dict(import_to_numpy=3.0, cli_sigma_c_to_numpy=5.0),
         rounds=ROUNDS,
         machine=dict(platform=platform.platform(), python=platform.python_version(),
@@ -97,6 +118,7 @@ def main():
     for k, v in result.items():
         if k.startswith("ratio"):
             print(f"{k:44s} {v:.2f}")
+    print(f"loaded by the first call: {result['loaded_by_first_call'] or 'none of ' + ', '.join(HEAVY)}")
     for k, v in med.items():
         print(f"wall median {k:14s} {v * 1e3:7.1f} ms")
     for k, v in imed.items():
