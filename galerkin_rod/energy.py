@@ -125,7 +125,14 @@ class _PolySet:
         """
         if not (isinstance(mu, np.ndarray) and isinstance(p, np.ndarray) and isinstance(q, np.ndarray)
                 and mu.shape == p.shape == q.shape and mu.dtype == p.dtype == q.dtype == float):
-            mu, p, q = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(mu, p, q))
+            if (isinstance(mu, np.ndarray) and mu.dtype == float and mu.ndim
+                    and all(type(v) is float or (isinstance(v, np.ndarray) and v.shape == mu.shape
+                                                 and v.dtype == float) for v in (p, q))):
+                # a grid and Python-float slots (the first integrals' p = 0 or q = 0): filled,
+                # not broadcast (np.broadcast_arrays costs more than these monomials)
+                p, q = (v if isinstance(v, np.ndarray) else np.full(mu.shape, v) for v in (p, q))
+            else:
+                mu, p, q = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(mu, p, q))
         return _kernels.monomials(self._E, *self._krange, *self._pqmax,
                                   mu.ravel(), p.ravel(), q.ravel())
 
