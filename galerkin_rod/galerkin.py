@@ -84,10 +84,12 @@ FFT_CROSSOVER_N = 48
 #: N = 16, T = 4; FFT 1.2-1.8 times faster at N = 24-48, T = 4 and 1.5-2.6 times at
 #: N = 16-48, T = 35).
 BATCH_FFT_WORK = 96
-#: :meth:`GalerkinRod.hessian_batch` assembles FFT Hessians this many states at a time: at
-#: N = 16-48 and T = 40 chunks of 8 were 1.3-2 times faster than one pass over the batch (the
-#: temporaries of a whole batch leave the cache), and no slower than 1-4 (2026-12-16).
-HESSIAN_CHUNK = 8
+#: :meth:`GalerkinRod.hessian_batch` assembles FFT Hessians in chunks of
+#: ``max(8, HESSIAN_CHUNK_VALUES // (4 N)^2)`` states: at N = 16-48 and T = 40 chunks of 8
+#: were 1.3-2 times faster than one pass over the batch (the temporaries of a whole batch
+#: leave the cache) and no slower than 1-4, while at N = 4-8 each chunk's fixed cost
+#: (about 80 us) dominates, so small Hessians go in larger chunks (2026-12-16).
+HESSIAN_CHUNK_VALUES = 2 ** 16
 
 
 TRANSFORMS = ("auto", "dense", "fft")
@@ -773,12 +775,12 @@ class GalerkinRod:
         _, M, T = d.shape
         C, S = self.basis.quad_coefficients(np.moveaxis(d, 2, 0).reshape(6 * T, M))
         C, S = C.reshape(T, 6, -1), S.reshape(T, 6, -1)
-        if T <= HESSIAN_CHUNK:
+        chunk = max(8, HESSIAN_CHUNK_VALUES // self.size ** 2)
+        if T <= chunk:
             return _fft_hessians(self.basis, C, S)
         H = np.empty((T, self.size, self.size))
-        for t in range(0, T, HESSIAN_CHUNK):        # temporaries of a few states stay in cache
-            _fft_hessians(self.basis, C[t:t + HESSIAN_CHUNK], S[t:t + HESSIAN_CHUNK],
-                          out=H[t:t + HESSIAN_CHUNK])
+        for t in range(0, T, chunk):                # temporaries of a few states stay in cache
+            _fft_hessians(self.basis, C[t:t + chunk], S[t:t + chunk], out=H[t:t + chunk])
         return H
 
     def hessian_sigma(self, a):

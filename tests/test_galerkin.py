@@ -65,6 +65,21 @@ def test_fft_hessians_of_any_weights_equal_the_dense_quadrature(n, T, seed):
     assert np.abs(one - ref[0]).max() <= 1e-13 * scale
 
 
+@pytest.mark.parametrize("n, T", [(8, 70), (24, 20), (48, 9)])
+def test_hessian_batch_in_chunks_equals_the_dense_route(n, T):
+    """hessian_batch's FFT route, several chunks of states (HESSIAN_CHUNK_VALUES), against the
+    dense basis matrices for the same states."""
+    from galerkin_rod import galerkin
+    rod = GalerkinRod(CANONICAL, n)
+    assert T > max(8, galerkin.HESSIAN_CHUNK_VALUES // rod.size ** 2)   # more than one chunk
+    A = np.array([_state(rod, seed) for seed in range(T)])
+    s = np.linspace(0.2, 0.3, T)
+    H = rod.hessian_batch(A, s)
+    P0, P1 = rod._batch_partials(A)
+    ref = rod._ops.bilinear_batch(P0[3:] + s * P1[3:])
+    assert np.abs(H - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
 @pytest.mark.parametrize("surface", SURFACES)
 @given(n=st.integers(1, 20), seed=st.integers(0, 10**6))
 @settings(max_examples=_examples(0.4))
