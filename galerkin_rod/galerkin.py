@@ -723,6 +723,11 @@ class GalerkinRod:
         return self.gradient(a, 0.0, sigma_part=True)
 
     # -- batches of states (used by the batched Newton of the series predictor) -------
+    def forget_states(self):
+        """Drop the cached grid evaluations of the last state and the last batch (memory: a
+        batch of T states holds ``18 M T`` numbers); the next evaluation recomputes them."""
+        self._last_partials = self._last_fields = self._last_batch = None
+
     def _batch_partials(self, A):
         """``(P0, P1)``, shape ``(9, M, T)`` each, for the states ``A``.
 

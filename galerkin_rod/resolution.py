@@ -175,7 +175,8 @@ _FINE = threading.local()
 
 def _fine_rod(d):
     """The basis twice as large as ``d``'s (same parameters and surface), reused per thread
-    (a rod caches its last evaluations, so it is not shared between threads)."""
+    (a rod caches its last evaluations, so it is not shared between threads; the caller
+    drops them after use, :meth:`GalerkinRod.forget_states`)."""
     from .galerkin import GalerkinRod
     key = (d.params, 2 * d.n_modes, d.surface)
     cache = getattr(_FINE, "rods", None)
@@ -233,6 +234,7 @@ def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
             ref[t] = fine._equilibrium(float(etas[t]), verify=False).sigma
         except EquilibriumError:
             pass
+    fine.forget_states()                # kept for the next call: without this batch's grids
     scale = max(getattr(d, "residual_scale", 1.0), fine.residual_scale)
     err = np.array([estimate_error((d.n_modes, fine.n_modes), (s, r), scale)
                     for s, r in zip(sigmas, ref)])

@@ -237,6 +237,26 @@ def test_fixed_n_bounds_equal_those_of_a_fully_polished_2n_solve(p, n, frac):
             assert abs(b - ref) <= 0.01 * ref, (b, ref)
 
 
+def test_the_2n_rods_are_reused_per_thread_without_their_grids():
+    import threading
+
+    from galerkin_rod import resolution
+    rod = GalerkinRod(CANONICAL, 8)
+    q = rod.equilibria([0.03, 0.06])
+    assert q[0].sigma_error < 1e-6
+    fine = resolution._fine_rod(rod)
+    assert fine is resolution._fine_rod(GalerkinRod(CANONICAL, 8)) and fine.n_modes == 16
+    assert fine._last_batch is None and fine._last_partials is None      # forgotten after use
+    for n in range(4, 4 + 2 * resolution.FINE_RODS):                     # bounded
+        resolution._fine_rod(GalerkinRod(CANONICAL, n))
+    assert len(resolution._FINE.rods) == resolution.FINE_RODS
+    other = []
+    t = threading.Thread(target=lambda: other.append(resolution._fine_rod(rod)))
+    t.start()
+    t.join()
+    assert other[0] is not fine and other[0].n_modes == 16               # not shared
+
+
 # ------------------------------------------------------------- branches the basis loses
 @pytest.mark.parametrize("P", [(0.015102439644211957, 0.5657310510258305, 0.10358159435228491),
                                (0.002, 0.2, 0.05)])
