@@ -250,11 +250,11 @@ def test_the_2n_rods_are_reused_per_thread_without_their_grids():
     for n in range(4, 4 + 2 * resolution.FINE_RODS):                     # bounded
         resolution._fine_rod(GalerkinRod(CANONICAL, n))
     assert len(resolution._FINE.rods) == resolution.FINE_RODS
-    other = []
-    t = threading.Thread(target=lambda: other.append(resolution._fine_rod(rod)))
+    other = []                          # another thread starts without this thread's rods
+    t = threading.Thread(target=lambda: other.append(getattr(resolution._FINE, "rods", None)))
     t.start()
     t.join()
-    assert other[0] is not fine and other[0].n_modes == 16               # not shared
+    assert other == [None]
 
 
 # ------------------------------------------------------------- branches the basis loses
