@@ -41,10 +41,11 @@ import numpy as np
 from . import _kernels
 from ._blas import single_threaded_blas
 from .analytic import mu0 as _mu0
-from .basis import FourierDirichletBasis, LegendreDirichletBasis, next_fast_len
+from .basis import FourierDirichletBasis, LegendreDirichletBasis
 from .energy import EnergyDensity
 from .extrema import local_minimum
 from .params import Params, check_int, check_scalar, check_vector
+from .basis import next_fast_len
 
 __all__ = [
     "GalerkinRod",

@@ -177,14 +177,15 @@ def _fine_rod(d):
     """The basis twice as large as ``d``'s (same parameters and surface), reused per thread
     (a rod caches its last evaluations, so it is not shared between threads; the caller
     drops them after use, :meth:`GalerkinRod.forget_states`)."""
-    from .galerkin import GalerkinRod
-    key = (d.params, 2 * d.n_modes, d.surface)
+    n = 2 * d.n_modes
+    key = (type(d), d.params, n, d.surface)
     cache = getattr(_FINE, "rods", None)
     if cache is None:
         cache = _FINE.rods = {}
     rod = cache.pop(key, None)
     if rod is None:
-        rod = GalerkinRod(d.params, 2 * d.n_modes, surface=d.surface)
+        rod = (d.with_modes(n) if hasattr(d, "with_modes") else
+               type(d)(d.params, n, surface=d.surface))
         while len(cache) >= FINE_RODS:
             cache.pop(next(iter(cache)))
     cache[key] = rod                    # most recent last
