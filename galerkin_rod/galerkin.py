@@ -1055,6 +1055,20 @@ class GalerkinRod:
         """
         return self._orbit_min(a, lambda mu, p, q: self.density.legendre_margin(mu, p, q, sigma))
 
+    def with_modes(self, n_modes):
+        """The same discretisation with ``n_modes`` modes (:class:`~galerkin_rod.problem.NestedDiscretization`).
+
+        Same class, ``params`` and ``surface``, default ``transform`` and
+        ``n_quad``; this rod itself when ``n_modes == self.n_modes``.  How the
+        solvers reach the basis twice as large (the 2N error checks) and climb
+        the levels of a tolerance without naming a class: a
+        :class:`galerkin_rod.GalerkinRod` yields a ``GalerkinRod``.
+        """
+        if int(n_modes) == self.n_modes:
+            return self
+        return type(self)(self.params, n_modes, surface=self.surface)
+
+
     def embed(self, a, n_modes):
         """The state ``a`` in the basis of ``n_modes >= self.n_modes`` modes (the modes are nested).
 

@@ -184,8 +184,7 @@ def _fine_rod(d):
         cache = _FINE.rods = {}
     rod = cache.pop(key, None)
     if rod is None:
-        rod = (d.with_modes(n) if hasattr(d, "with_modes") else
-               type(d)(d.params, n, surface=d.surface))
+        rod = d.with_modes(n)
         while len(cache) >= FINE_RODS:
             cache.pop(next(iter(cache)))
     cache[key] = rod                    # most recent last
