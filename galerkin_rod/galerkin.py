@@ -1068,7 +1068,6 @@ class GalerkinRod:
             return self
         return type(self)(self.params, n_modes, surface=self.surface)
 
-
     def embed(self, a, n_modes):
         """The state ``a`` in the basis of ``n_modes >= self.n_modes`` modes (the modes are nested).
 
