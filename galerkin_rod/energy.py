@@ -47,7 +47,6 @@ import math
 from functools import lru_cache
 
 import numpy as np
-import scipy.linalg.lapack
 
 from . import _kernels
 from .params import Params
@@ -126,7 +125,14 @@ class _PolySet:
         """
         if not (isinstance(mu, np.ndarray) and isinstance(p, np.ndarray) and isinstance(q, np.ndarray)
                 and mu.shape == p.shape == q.shape and mu.dtype == p.dtype == q.dtype == float):
-            mu, p, q = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(mu, p, q))
+            if (isinstance(mu, np.ndarray) and mu.dtype == float and mu.ndim
+                    and all(type(v) is float or (isinstance(v, np.ndarray) and v.shape == mu.shape
+                                                 and v.dtype == float) for v in (p, q))):
+                # a grid and Python-float slots (the first integrals' p = 0 or q = 0): filled,
+                # not broadcast (np.broadcast_arrays costs more than these monomials)
+                p, q = (v if isinstance(v, np.ndarray) else np.full(mu.shape, v) for v in (p, q))
+            else:
+                mu, p, q = (np.asarray(v, dtype=float) for v in np.broadcast_arrays(mu, p, q))
         return _kernels.monomials(self._E, *self._krange, *self._pqmax,
                                   mu.ravel(), p.ravel(), q.ravel())
 
@@ -694,10 +700,12 @@ class _JetPlan:
             r_, c_, v_ = zip(*ents)
             I_A -= np.bincount(np.array(r_) * n + np.array(c_), weights=v_,
                                minlength=n * n).reshape(n, n)
-        # the inverse of the unit lower triangular I - A (dtrtri keeps the zero upper triangle)
-        T, info = scipy.linalg.lapack.dtrtri(I_A, lower=1)
-        if info != 0:                        # pragma: no cover - unit diagonal: never singular
-            T = np.linalg.inv(I_A)
+        # the inverse of the unit lower triangular I - A by forward substitution, row by row
+        # (T = I + A T; exact zeros above the diagonal; n is the graph size, about 20)
+        T = np.eye(n)
+        A = np.eye(n) - I_A
+        for i in range(1, n):
+            T[i, :i] = A[i, :i] @ T[:i, :i]
         C = np.zeros((6, n))
         for r, terms in enumerate(list(out0) + list(out1)):
             for f, i, b in terms:

@@ -57,7 +57,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-import scipy.linalg
 
 from ._blas import single_threaded_blas
 from .analytic import critical_mode
@@ -337,6 +336,7 @@ class FiniteDifferenceDiscretization:
             If ``H0`` is not positive definite or the pencil has no positive
             critical value.
         """
+        import scipy.linalg                     # on first use: GalerkinRod alone does not load it
         from scipy.sparse.linalg import norm as sparse_norm
         if method not in ("auto", "dense", "banded"):
             raise ValueError(f"method = {method!r} is not one of ('auto', 'dense', 'banded')")
@@ -366,6 +366,7 @@ class FiniteDifferenceDiscretization:
         return CriticalPoint(sc, v, res, method)
 
     def _lanczos_pencil(self):
+        import scipy.linalg
         from scipy.sparse.linalg import LinearOperator, eigsh
         zero = np.zeros(self.size)
         H0, H1 = self.hessian_sparse(zero, 0.0), self.hessian_sparse(zero, 0.0, sigma_part=True)
@@ -384,6 +385,7 @@ class FiniteDifferenceDiscretization:
 
     def _inverse_iteration(self, sigma, v):
         """One banded solve ``H(0, sigma) w = H0 v`` (sharpens a near-null vector)."""
+        import scipy.linalg
         zero = np.zeros(self.size)
         ab = self.hessian_banded(zero, 0.0) + sigma * self.hessian_banded(zero, 0.0, sigma_part=True)
         try:

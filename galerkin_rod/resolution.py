@@ -39,6 +39,7 @@ modes; or a basis has no equilibrium where the smaller one had one.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 
@@ -100,6 +101,31 @@ class _FixedNErrors:
         return float(self.values[int(np.argmin(np.abs(self.etas - eta)))])
 
 
+#: Bases twice as large kept per thread for :func:`fixed_n_error` (the most recent ones): a
+#: rod's straight-state pencil and its certified critical pair cost 2.5 ms at 48 modes, a
+#: quarter of a 4-amplitude ``equilibria`` call, and repeated calls ask for the same one.
+FINE_RODS = 4
+_FINE = threading.local()
+
+
+def _fine_rod(d):
+    """The basis twice as large as ``d``'s (same parameters and surface), reused per thread
+    (a rod caches its last evaluations, so it is not shared between threads; the caller
+    drops them after use, :meth:`GalerkinRod.forget_states`)."""
+    n = 2 * d.n_modes
+    key = (type(d), d.params, n, d.surface)
+    cache = getattr(_FINE, "rods", None)
+    if cache is None:
+        cache = _FINE.rods = {}
+    rod = cache.pop(key, None)
+    if rod is None:
+        rod = d.with_modes(n)
+        while len(cache) >= FINE_RODS:
+            cache.pop(next(iter(cache)))
+    cache[key] = rod                    # most recent last
+    return rod
+
+
 def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     """Continuum error bounds of sigma answers of the fixed basis ``d`` at ``etas``.
 
@@ -112,10 +138,19 @@ def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
     points, whose route from small amplitudes would find the other state at a folded
     amplitude, and cost a march at 2N modes per point).  ``inf`` where the larger basis has no
     continuum state at that amplitude (Newton fails or ellipticity is lost).
+
+    The batched solve is the library's (:func:`~galerkin_rod.continuation.newton_equilibria`,
+    one polish step): from a start this close Newton converges quadratically (one step takes
+    the canonical 2N residuals from 2e-6 to 2e-12), and the polish step is not optional: a
+    start already within the Newton tolerance can still carry a sigma error above
+    :func:`sigma_floor` where sigma is weakly determined by the gradient (eps = 0.005,
+    gamma = 0.03: residual 8e-18, tolerance 7e-15, polishing moves sigma by 1.4e-12, the
+    bound by 68 %).  ``tests/test_resolution.py`` checks the bounds against those of a fully
+    polished 2N solve over the parameter box.
     """
     from .continuation import newton_equilibria
     etas, sigmas = np.atleast_1d(np.asarray(etas, dtype=float)), np.atleast_1d(sigmas)
-    fine = d.with_modes(2 * d.n_modes)
+    fine = _fine_rod(d)
     ref = np.full(etas.size, math.nan)
     if A is not None and hasattr(d, "embed") and etas.size:
         A0 = np.array([d.embed(a, fine.n_modes) for a in np.atleast_2d(A)])
@@ -134,6 +169,7 @@ def fixed_n_error(d, etas, sigmas, A=None, own_route=True):
             ref[t] = fine._equilibrium(float(etas[t]), verify=False).sigma
         except EquilibriumError:
             pass
+    fine.forget_states()                # kept for the next call: without this batch's grids
     scale = max(getattr(d, "residual_scale", 1.0), fine.residual_scale)
     err = np.array([estimate_error((d.n_modes, fine.n_modes), (s, r), scale)
                     for s, r in zip(sigmas, ref)])
