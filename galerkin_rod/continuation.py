@@ -475,34 +475,21 @@ def _hermite(theta, lo, hi, dz_dtheta):
 def _n_negative(H, rel=0.0):
     """Number of eigenvalues of the symmetric ``H`` below ``-rel * max(1, max |eig|)``.
 
-    ``rel = 0``: the inertia of the Bunch-Kaufman factorisation ``H = L D L^T``
-    (LAPACK ``dsytrf``; Sylvester's law: the negative eigenvalues of the 1x1 and
-    2x2 blocks of ``D``).  ``rel > 0``: a Cholesky factorisation of
-    ``H + rel * max(1, max |H_kk|) I`` (``max |H_kk| <= max |eig|``) proves there
-    is none; otherwise the eigenvalues decide.
+    A Cholesky factorisation of ``H + rel * max(1, max |H_kk|) I``
+    (``max |H_kk| <= max |eig|``; ``rel = 0``: of ``H``) proves there is none;
+    otherwise the eigenvalues decide.  Both are numpy's (LAPACK ``dpotrf``,
+    ``dsyevd``): the Bunch-Kaufman inertia (``dsytrf``) was faster by 0.05-0.5 ms
+    per call, but it is scipy's, and importing ``scipy.linalg`` cost a fresh
+    process 165 ms, more than the 41 inertias of a branch at 40 modes.
     """
-    if rel:
-        shift = rel * max(1.0, float(np.abs(np.diagonal(H)).max()))
-        try:
-            np.linalg.cholesky(H + shift * np.eye(H.shape[0]))
-            return 0
-        except np.linalg.LinAlgError:
-            eigs = np.linalg.eigvalsh(H)
-            return int(np.sum(eigs < -rel * max(1.0, float(np.abs(eigs).max()))))
-    from scipy.linalg.lapack import dsytrf
-    ldl, ipiv, info = dsytrf(H, lower=1)
-    if info < 0 or not np.isfinite(ldl).all():
-        return int(np.sum(np.linalg.eigvalsh(H) < 0.0))
-    d = np.diagonal(ldl)
-    pairs = np.flatnonzero(ipiv < 0)
-    neg = int(np.count_nonzero(d[ipiv > 0] < 0.0))
-    k = 0
-    while k < pairs.size:                     # 2x2 blocks: consecutive negative pivots
-        j = pairs[k]
-        det = d[j] * d[j + 1] - ldl[j + 1, j] ** 2
-        neg += 1 if det < 0.0 else 2 if d[j] + d[j + 1] < 0.0 else 0
-        k += 2
-    return neg
+    shift = rel * max(1.0, float(np.abs(np.diagonal(H)).max())) if rel else 0.0
+    try:
+        np.linalg.cholesky(H + shift * np.eye(H.shape[0]) if shift else H)
+        return 0
+    except np.linalg.LinAlgError:
+        pass
+    eigs = np.linalg.eigvalsh(H)
+    return int(np.sum(eigs < -rel * max(1.0, float(np.abs(eigs).max())))) if rel else int(np.sum(eigs < 0.0))
 
 
 def _inverse_quadratic(points):
@@ -571,22 +558,23 @@ class _Tracer:
         ``det K``, so ``det [[H, g_sigma], [v^T]] = v . w = det K (v . t)`` and, with
         ``tau`` along ``t``, the sign is that of ``det K``.
         """
-        from scipy.linalg.lapack import dgetrf, dgetrs
         H = self.hess(a, sigma)
         K = bordered_matrix(H, self.gsig(a), row)
         if not np.isfinite(K).all():
             return H, None, math.nan
-        lu, piv, info = dgetrf(K, overwrite_a=1)
-        if info != 0:                       # an exactly zero pivot: singular
+        # numpy's LU twice (slogdet, solve) rather than scipy's once: scipy.linalg costs a
+        # fresh process 165 ms of imports, the second factorisation 0.02-0.2 ms
+        sign = float(np.linalg.slogdet(K)[0])
+        if sign == 0.0:                     # an exactly zero pivot: singular
             return H, None, math.nan
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        t, _ = dgetrs(lu, piv, rhs)
+        try:
+            t = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:
+            return H, None, math.nan
         if not np.isfinite(t).all():
             return H, None, math.nan
-        diag = np.diagonal(lu)
-        swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
-        sign = (-1.0) ** (swaps + int(np.count_nonzero(diag < 0.0)))
         return H, self.unit(t), sign
 
     def tangent(self, a, sigma, row):

@@ -151,10 +151,7 @@ def test_singular_jacobian_in_every_strategy():
     # (dense) and H (banded) are exactly singular
     for solver in (nw.DENSE, nw.LU, nw.Banded(1)):
         z, status, reason, it, res = _bordered(d, np.append(zero, d.sc), 0.3, solver)
-        if solver is nw.LU:                 # LAPACK factors it; the step is not finite
-            assert status == "singular" and "ill-conditioned" in reason
-        else:
-            assert status == "singular" and "singular Jacobian after 0" in reason
+        assert status == "singular" and "singular Jacobian after 0" in reason
         assert z is None and it == 0
 
 
