@@ -695,6 +695,7 @@ class FirstIntegralRod:
         # noise floor of the orbit quadratures reached.
         J = self._jacobian_last
         fresh = J is None or J.shape != (k, k)
+        floor = 1e-9 if chart is None else self.SADDLE_RESIDUAL    # the residual's noise floor
         if fresh:
             J = self._fd_jacobian(residual, z, r, scales)
         prev, floor_hits = np.inf, 0
@@ -713,7 +714,6 @@ class FirstIntegralRod:
                 continue
             z_new = z + dz
             step = float(np.max(np.abs(dz) / scales(z_new)))
-            floor = 1e-9 if chart is None else self.SADDLE_RESIDUAL
             # a Broyden step that does not halve the residual means a stale Jacobian: retry from
             # z with a fresh one, unless in the saddle chart the residual is at its noise floor
             # already (a difference Jacobian is noise there too, and its steps throw the iterate
