@@ -122,9 +122,9 @@ import numpy as np
 
 from ._blas import single_threaded_blas
 from .branch import EVENT_KINDS, Branch, Event, jsonable
-from .newton import (DENSE, LU, POLISHED, NewtonResult, amplitude_vector, batch_targets,
-                     bordered_matrix, bordered_newton, bordered_newton_batch, equilibrium_result,
-                     newton, residual_scale)
+from .newton import (DENSE, LU, POLISHED, SMALL_SYSTEM, NewtonResult, amplitude_vector,
+                     batch_targets, bordered_matrix, bordered_newton, bordered_newton_batch,
+                     equilibrium_result, newton, residual_scale)
 from .params import check_scalar
 from .problem import SeriesDiscretization
 
@@ -475,21 +475,36 @@ def _hermite(theta, lo, hi, dz_dtheta):
 def _n_negative(H, rel=0.0):
     """Number of eigenvalues of the symmetric ``H`` below ``-rel * max(1, max |eig|)``.
 
-    A Cholesky factorisation of ``H + rel * max(1, max |H_kk|) I``
-    (``max |H_kk| <= max |eig|``; ``rel = 0``: of ``H``) proves there is none;
-    otherwise the eigenvalues decide.  Both are numpy's (LAPACK ``dpotrf``,
-    ``dsyevd``): the Bunch-Kaufman inertia (``dsytrf``) was faster by 0.05-0.5 ms
-    per call, but it is scipy's, and importing ``scipy.linalg`` cost a fresh
-    process 165 ms, more than the 41 inertias of a branch at 40 modes.
+    ``rel > 0``: a Cholesky factorisation of ``H + rel * max(1, max |H_kk|) I``
+    (``max |H_kk| <= max |eig|``) proves there is none; otherwise the
+    eigenvalues decide.  ``rel = 0``: for ``H`` up to
+    :data:`galerkin_rod.newton.SMALL_SYSTEM` rows the same with numpy's Cholesky
+    and eigenvalues, for larger ones the inertia of the Bunch-Kaufman
+    factorisation ``H = L D L^T`` (LAPACK ``dsytrf``, scipy's; Sylvester's law:
+    the negative eigenvalues of the 1x1 and 2x2 blocks of ``D``).
     """
-    shift = rel * max(1.0, float(np.abs(np.diagonal(H)).max())) if rel else 0.0
-    try:
-        np.linalg.cholesky(H + shift * np.eye(H.shape[0]) if shift else H)
-        return 0
-    except np.linalg.LinAlgError:
-        pass
-    eigs = np.linalg.eigvalsh(H)
-    return int(np.sum(eigs < -rel * max(1.0, float(np.abs(eigs).max())))) if rel else int(np.sum(eigs < 0.0))
+    if rel or H.shape[0] <= SMALL_SYSTEM:
+        shift = rel * max(1.0, float(np.abs(np.diagonal(H)).max())) if rel else 0.0
+        try:
+            np.linalg.cholesky(H + shift * np.eye(H.shape[0]) if shift else H)
+            return 0
+        except np.linalg.LinAlgError:
+            eigs = np.linalg.eigvalsh(H)
+            return int(np.sum(eigs < -rel * max(1.0, float(np.abs(eigs).max()))))
+    from scipy.linalg.lapack import dsytrf
+    ldl, ipiv, info = dsytrf(H, lower=1)
+    if info < 0 or not np.isfinite(ldl).all():
+        return int(np.sum(np.linalg.eigvalsh(H) < 0.0))
+    d = np.diagonal(ldl)
+    pairs = np.flatnonzero(ipiv < 0)
+    neg = int(np.count_nonzero(d[ipiv > 0] < 0.0))
+    k = 0
+    while k < pairs.size:                     # 2x2 blocks: consecutive negative pivots
+        j = pairs[k]
+        det = d[j] * d[j + 1] - ldl[j + 1, j] ** 2
+        neg += 1 if det < 0.0 else 2 if d[j] + d[j + 1] < 0.0 else 0
+        k += 2
+    return neg
 
 
 def _inverse_quadratic(points):
@@ -562,17 +577,26 @@ class _Tracer:
         K = bordered_matrix(H, self.gsig(a), row)
         if not np.isfinite(K).all():
             return H, None, math.nan
-        # numpy's LU twice (slogdet, solve) rather than scipy's once: scipy.linalg costs a
-        # fresh process 165 ms of imports, the second factorisation 0.02-0.2 ms
-        sign = float(np.linalg.slogdet(K)[0])
-        if sign == 0.0:                     # an exactly zero pivot: singular
-            return H, None, math.nan
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        try:
-            t = np.linalg.solve(K, rhs)
-        except np.linalg.LinAlgError:
-            return H, None, math.nan
+        if K.shape[0] <= SMALL_SYSTEM:
+            # numpy's LU twice (slogdet, solve): no scipy.linalg import (newton.SMALL_SYSTEM)
+            sign = float(np.linalg.slogdet(K)[0])
+            if sign == 0.0:                 # an exactly zero pivot: singular
+                return H, None, math.nan
+            try:
+                t = np.linalg.solve(K, rhs)
+            except np.linalg.LinAlgError:
+                return H, None, math.nan
+        else:
+            from scipy.linalg.lapack import dgetrf, dgetrs
+            lu, piv, info = dgetrf(K, overwrite_a=1)
+            if info != 0:                   # an exactly zero pivot: singular
+                return H, None, math.nan
+            t, _ = dgetrs(lu, piv, rhs)
+            diag = np.diagonal(lu)
+            swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+            sign = (-1.0) ** (swaps + int(np.count_nonzero(diag < 0.0)))
         if not np.isfinite(t).all():
             return H, None, math.nan
         return H, self.unit(t), sign

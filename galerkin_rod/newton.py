@@ -49,7 +49,7 @@ The iteration (one text for every caller)
 Linear algebra strategies
 -------------------------
 :data:`DENSE` (``numpy.linalg.solve``; the steps of a batch as one stacked
-solve), :data:`LU` (one factorisation per Jacobian, ``numpy.linalg.inv``, reused by
+solve), :data:`LU` (one factorisation per Jacobian, reused by
 chord steps), :data:`BROYDEN` (dense, the chord Jacobian corrected by
 Broyden's rank-one update after each accepted step) and :class:`Banded` (Keller's bordering algorithm: the bordered
 system by block elimination on one banded solve of ``H`` with two right-hand
@@ -188,20 +188,37 @@ class Dense:
                                np.asarray(d.gradient_sigma(a), float), row)
 
 
+#: Linear systems up to this size are factorised by numpy (LAPACK through ``numpy.linalg``),
+#: larger ones by ``scipy.linalg``.  numpy has no reusable LU, so a chord factorisation there is
+#: the inverse (4-5 times an LU: 0.17 ms more at n = 97, 0.6 ms at n = 161), and the tracer's
+#: tangent and inertia take two factorisations; below this size that costs a branch about 10 ms,
+#: against the 165 ms that importing scipy.linalg costs a fresh process (the default 24-mode
+#: basis has 96 unknowns, its bordered systems 97); above it scipy's LU pays for its import
+#: within one trace (the small-gamma branch on 40 modes, 161 unknowns: 0.09 s).  (2026-12-16,
+#: one BLAS thread.)
+SMALL_SYSTEM = 100
+
+
 class _LU(Dense):
-    """Each Jacobian factorised once (LAPACK ``dgetrf``/``dgetri``, ``numpy.linalg.inv``) and
-    reused by chord steps, which are then one matrix-vector product each.  The inverse rather
-    than ``scipy.linalg.lu_factor``: the tracer's corrector is on every branch's path, and
-    importing scipy.linalg cost a fresh process 165 ms; a chord step from the inverse is a
-    Newton step with a relative error of cond(J) * eps, as from the LU factors."""
+    """Each Jacobian factorised once and reused by chord steps: ``scipy.linalg.lu_factor``,
+    or for systems up to :data:`SMALL_SYSTEM` unknowns the inverse (``numpy.linalg.inv``,
+    LAPACK ``dgetrf``/``dgetri``; a chord step is then one matrix-vector product, a Newton
+    step with a relative error of cond(J) * eps as from the LU factors)."""
 
     @staticmethod
     def factor(J):
-        return np.linalg.inv(J)
+        if J.shape[0] <= SMALL_SYSTEM:
+            return np.linalg.inv(J)
+        import scipy.linalg
+        _blas.refresh()                 # scipy's own BLAS, if this import loaded it: one thread
+        return scipy.linalg.lu_factor(J, check_finite=False)
 
     @staticmethod
     def solve(factors, R):
-        return np.array([f @ r for f, r in zip(factors, R)])
+        if isinstance(factors[0], np.ndarray):
+            return np.array([f @ r for f, r in zip(factors, R)])
+        import scipy.linalg
+        return np.array([scipy.linalg.lu_solve(f, r, check_finite=False) for f, r in zip(factors, R)])
 
 
 class _Broyden(Dense):

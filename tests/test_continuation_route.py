@@ -67,9 +67,33 @@ def test_inertia_with_a_threshold_matches_the_eigenvalue_count():
 
 
 # ------------------------------------------------------------------ tangent frame
-@pytest.fixture(scope="module")
-def rod():
-    return GalerkinRod(CANONICAL, 8)
+@given(seed=st.integers(0, 2 ** 16), extra=st.integers(-3, 6), neg=st.integers(0, 4))
+def test_inertia_on_both_sides_of_the_numpy_scipy_switch(seed, extra, neg):
+    """Up to newton.SMALL_SYSTEM rows numpy's Cholesky/eigenvalues decide, above it scipy's
+    LDL^T: the same count as the eigenvalues either way."""
+    n = nw.SMALL_SYSTEM + extra
+    rng = np.random.default_rng(seed)
+    lam = rng.uniform(0.1, 10.0, n) * np.where(np.arange(n) < neg, -1.0, 1.0)
+    q = _orthogonal(n, rng)
+    H = (q * lam) @ q.T
+    assert cont._n_negative(0.5 * (H + H.T)) == neg
+
+
+def test_chord_factors_on_both_sides_of_the_numpy_scipy_switch():
+    """newton.LU: the inverse up to SMALL_SYSTEM unknowns, scipy's LU factors above; both solve
+    the system (against numpy.linalg.solve)."""
+    rng = np.random.default_rng(7)
+    for n in (nw.SMALL_SYSTEM - 1, nw.SMALL_SYSTEM, nw.SMALL_SYSTEM + 1, 2 * nw.SMALL_SYSTEM):
+        J = rng.standard_normal((n, n)) + n * np.eye(n)
+        r = rng.standard_normal(n)
+        f = nw.LU.factor(J)
+        assert isinstance(f, np.ndarray) == (n <= nw.SMALL_SYSTEM)
+        np.testing.assert_allclose(nw.LU.solve([f], r[None])[0], np.linalg.solve(J, r), rtol=1e-12)
+
+
+@pytest.fixture(scope="module", params=[8, 40])          # 33 and 161 unknowns: both frames
+def rod(request):
+    return GalerkinRod(CANONICAL, request.param)
 
 
 def test_frame_matches_solve_and_slogdet(rod):
