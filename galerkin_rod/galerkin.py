@@ -428,10 +428,27 @@ def _fourier_tables(n_modes, n_quad):
     ops = _DenseOperators(basis)
     gram, signs = _block_gram(basis), _symmetry_signs(basis)
     # Hessian of a uniform state: sum_r d_r pair_grams[r] for constant partials d (_PAIRS order)
-    pair_grams = np.array([ops.bilinear(np.eye(6)[r][:, None] * np.ones(ops.M)) for r in range(6)])
+    pair_grams = _pair_grams(ops)
     for arr in (ops.w, ops.V, ops.D, ops.B, ops._Y, ops.Yt, ops.Dt, ops.Bt, gram, signs, pair_grams):
         arr.flags.writeable = False
     return ops, gram, signs, pair_grams
+
+
+def _pair_grams(ops):
+    """``ops.bilinear`` of each one-hot constant partial (``_PAIRS`` order), from the three
+    weighted Gram products ``A = V^T W V``, ``B = V^T W D``, ``C = D^T W D`` (the one-hot
+    bilinears are blocks of them; six full bilinears cost a 2 x 80-mode first call 0.15 s)."""
+    n = ops.n
+    WV, WD = ops.w[:, None] * ops.V, ops.w[:, None] * ops.D
+    A, B, C = ops.V.T @ WV, ops.V.T @ WD, ops.D.T @ WD
+    out = np.zeros((6, 2 * n, 2 * n))
+    out[0, :n, :n] = A
+    out[1, :n, :n] = B + B.T
+    out[2, :n, :n] = C
+    out[3, :n, n:], out[3, n:, :n] = B, B.T
+    out[4, :n, n:], out[4, n:, :n] = C, C.T
+    out[5, n:, n:] = C
+    return out
 
 
 def _symmetry_signs(basis):

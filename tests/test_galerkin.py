@@ -406,3 +406,13 @@ def test_single_threaded_blas_is_reentrant_and_restores():
     nested, after_inner = outer()
     assert all(n == 1 for n in nested + after_inner)
     assert [lib.get_num_threads() for lib in libs] == before
+
+
+@pytest.mark.parametrize("n_modes", [4, 24, 40])
+def test_pair_grams_are_the_bilinears_of_one_hot_constant_partials(n_modes):
+    """galerkin._pair_grams (three Gram products placed in blocks) against the dense
+    quadrature of _DenseOperators.bilinear with each constant one-hot partial."""
+    from galerkin_rod.galerkin import _pair_grams
+    ops = GalerkinRod(CANONICAL, n_modes)._ops
+    ref = np.array([ops.bilinear(np.eye(6)[r][:, None] * np.ones(ops.M)) for r in range(6)])
+    np.testing.assert_allclose(_pair_grams(ops), ref, rtol=0, atol=1e-15 * np.abs(ref).max())
