@@ -642,7 +642,6 @@ class GalerkinDiscretization:
         self._last_partials = None
         self._last_fields = None
         self._last_batch = None
-        self._series = {}
 
     def __repr__(self):
         return (f"{type(self).__name__}({self.params!r}, n_modes={self.n_modes}, "
