@@ -27,6 +27,7 @@ from .params import check_eta, check_scalar
 
 __all__ = ["FrontDoor", "GalerkinRod", "FiniteDifferenceRod"]
 
+
 class FrontDoor:
     """The front door every rod shares: :meth:`branch` on the rod's discretisation.
 
