@@ -41,6 +41,7 @@ from . import _kernels
 from .analytic import critical_mode
 from .energy import EnergyDensity
 from .extrema import bracketed_root, local_minimum
+from .newton import BROYDEN, Policy, newton
 from .params import Params, check_scalar
 
 __all__ = ["Orbit", "FirstIntegralRod", "FirstIntegralError"]
@@ -687,85 +688,86 @@ class FirstIntegralRod:
         # levels in extended precision near a uniform state, and for thin orbits (at gamma =
         # 1e4 the orbit spans 1e-5 of mu0: H varies over it in its sixth digit)
         self.extended = chart is not None or abs(self.mu0 - guess[0]) < THIN_ORBIT * self.mu0
-        dz = np.full(k, np.inf)
-        r, orb = residual(z)
-        # Newton with a finite-difference Jacobian, kept between iterations (and between
-        # solves) by Broyden's update while it keeps the residual shrinking; a fresh
-        # Jacobian is taken when it stops helping, and only a fresh one may declare the
-        # noise floor of the orbit quadratures reached.
-        J = self._jacobian_last
-        fresh = J is None or J.shape != (k, k)
-        floor = 1e-9 if chart is None else self.SADDLE_RESIDUAL    # the residual's noise floor
-        if fresh:
-            J = self._fd_jacobian(residual, z, r, scales)
-        prev, floor_hits = np.inf, 0
-        for it in range(max_iter):
-            try:
-                dz = np.linalg.solve(J, -r)
-            except np.linalg.LinAlgError:
-                raise FirstIntegralError(f"singular Jacobian of the first-integral equations at "
-                                         f"{where} after {it} iterations") from None
-            try:
-                dz, r_new, orb_new = self._halved(residual, z, dz, fresh)
-            except FirstIntegralError:
-                if fresh:
-                    raise
-                J, fresh = self._fd_jacobian(residual, z, r, scales), True
-                continue
-            z_new = z + dz
-            step = float(np.max(np.abs(dz) / scales(z_new)))
-            # a Broyden step that does not halve the residual means a stale Jacobian: retry from
-            # z with a fresh one, unless in the saddle chart the residual is at its noise floor
-            # already (a difference Jacobian is noise there too, and its steps throw the iterate
-            # off: the solves cycled between the floor and residuals of 1e-3)
-            if (not fresh and np.max(np.abs(r_new)) > 0.5 * np.max(np.abs(r)) and step > tol
-                    and (chart is None or np.max(np.abs(r_new)) > floor)):
-                J, fresh = self._fd_jacobian(residual, z, r, scales), True      # stale: retry from z
-                continue
-            J = J + np.outer((r_new - r) - J @ dz, dz) / float(dz @ dz)
-            z, r, orb = z_new, r_new, orb_new
-            stagnating = step < 1e-8 and step > 0.3 * prev
-            small_residual = np.max(np.abs(r)) < floor
-            # in the saddle chart the residual's noise floor (SADDLE_RESIDUAL) sets the steps'
-            # floor too: a step below SADDLE_STEP with the residual under its floor is converged
-            settled = chart is not None and step < self.SADDLE_STEP
-            floor_hits += bool(fresh and step < 1e-6 and small_residual)
-            if (step < tol or (fresh and stagnating) or settled or floor_hits >= 2) and small_residual:
-                self.add_margins(orb)
-                if not orb.legendre_margin > 0:
-                    # the level set was followed across det L = 0 between nodes: not a smooth
-                    # orbit (no equilibrium of the continuum problem), whatever the residual
-                    self._jacobian_last = None
-                    raise FirstIntegralError(
-                        f"Newton on the first integrals reached an orbit at {where} on which "
-                        f"strong ellipticity fails (Legendre margin {orb.legendre_margin:.3g}): "
-                        "not a smooth equilibrium")
-                self._jacobian_last = J
-                self._v_good = (orb.extra["v"].copy(), 0.5 * (orb.mu_max - orb.mu_min),
-                                orb.mu_max, self._saddle_last)
-                if chart is not None:
-                    orb.extra["log_gap"] = float(z[0])
-                # the Newton floor: the step still to go, J^-1 r (in the solver's unknowns);
-                # with eta prescribed its last entry bounds the error of sigma
+        # the one Newton of the library (galerkin_rod.newton): a difference Jacobian (kept from
+        # the last solve of this rod while it fits), chord steps with Broyden's update while
+        # each halves the residual, a fresh Jacobian when one does not, halving of a step whose
+        # orbit does not exist (a domain error), and polishing at the residual's noise floor
+        # (the orbit quadratures' rounding: FIRST_INTEGRAL_FLOOR, SADDLE_RESIDUAL in the
+        # saddle chart), which is the tolerance
+        floor = FIRST_INTEGRAL_FLOOR if chart is None else self.SADDLE_RESIDUAL
+        orbits = {}
+
+        def evaluate(y):
+            key = y.tobytes()
+            if key not in orbits:
                 try:
-                    nxt = np.linalg.solve(J, -r)
-                except np.linalg.LinAlgError:
-                    nxt = np.full(k, np.nan)
-                orb.extra["next_step"] = nxt
-                orb.extra["sigma_floor"] = abs(float(nxt[2])) if k > 2 else 0.0
-                orb.extra["last_sigma_step"] = abs(float(dz[2])) if k > 2 else 0.0
-                orb.extra["iterations"] = it + 1
-                orb.extra["residual"] = r
-                orb.extra["last_step"] = step
-                return orb
-            if (stagnating or step < tol) and not fresh:
-                # slow Broyden steps near the solution: a fresh Jacobian decides
-                J, fresh, prev = self._fd_jacobian(residual, z, r, scales), True, np.inf
-                continue
-            fresh = False
-            prev = step
-        raise FirstIntegralError(f"Newton on the first integrals did not converge at {where} "
-                                 f"(last step {np.max(np.abs(dz)):.3e}, residual {np.max(np.abs(r)):.3e})")
+                    orbits.clear() if len(orbits) > 8 else None
+                    orbits[key] = residual(y)
+                except FirstIntegralError as exc:
+                    raise ValueError(str(exc)) from None
+            return orbits[key]
+
+        kept = [self._jacobian_last if (self._jacobian_last is not None
+                                        and self._jacobian_last.shape == (k, k)) else None]
+        last_J = [None]
+
+        kept_used = [kept[0] is not None]
+
+        def jacobian(y):
+            J = kept[0]
+            kept[0] = None                   # the kept one serves the first step only
+            if J is None:
+                try:
+                    J = self._fd_jacobian(lambda v: evaluate(v), y, evaluate(y)[0], scales)
+                except FirstIntegralError as exc:
+                    raise ValueError(str(exc)) from None
+            last_J[0] = J
+            return J
+
+        z_out, status, reason, iters, res = newton(
+            lambda y: evaluate(y)[0], jacobian, z, floor, max_iter,
+            policy=FIRST_INTEGRAL_POLICY, solver=BROYDEN)
+        if z_out is None and last_J[0] is not None and kept_used[0]:
+            # the Jacobian kept from another solve (or quadrature) did not fit: once more from
+            # the start with a difference Jacobian of this one
+            z_out, status, reason, iters2, res = newton(
+                lambda y: evaluate(y)[0], jacobian, z, floor, max_iter,
+                policy=FIRST_INTEGRAL_POLICY, solver=BROYDEN)
+            iters += iters2
+        if z_out is None:
+            self._jacobian_last = None
+            raise FirstIntegralError(f"Newton on the first integrals did not converge at {where} "
+                                     f"({status}: {reason})")
+        z = z_out
+        r, orb = evaluate(z)
+        J = last_J[0]
+        self.add_margins(orb)
+        if not orb.legendre_margin > 0:
+            # the level set was followed across det L = 0 between nodes: not a smooth
+            # orbit (no equilibrium of the continuum problem), whatever the residual
+            self._jacobian_last = None
+            raise FirstIntegralError(
+                f"Newton on the first integrals reached an orbit at {where} on which "
+                f"strong ellipticity fails (Legendre margin {orb.legendre_margin:.3g}): "
+                "not a smooth equilibrium")
+        self._jacobian_last = J
+        self._v_good = (orb.extra["v"].copy(), 0.5 * (orb.mu_max - orb.mu_min),
+                        orb.mu_max, self._saddle_last)
+        if chart is not None:
+            orb.extra["log_gap"] = float(z[0])
+        # the Newton floor: the step still to go, J^-1 r (in the solver's unknowns); with eta
+        # prescribed its last entry bounds the error of sigma
+        try:
+            nxt = np.linalg.solve(J, -r)
+        except np.linalg.LinAlgError:
+            nxt = np.full(k, np.nan)
+        orb.extra["next_step"] = nxt
+        orb.extra["sigma_floor"] = abs(float(nxt[2])) if k > 2 else 0.0
+        orb.extra["last_sigma_step"] = abs(float(nxt[2])) if k > 2 else 0.0
+        orb.extra["iterations"] = iters
+        orb.extra["residual"] = r
+        orb.extra["last_step"] = float(np.max(np.abs(nxt) / scales(z)))
+        return orb
 
     @staticmethod
     def _halved(residual, z, dz, halve, times=12):
@@ -1161,6 +1163,16 @@ def _spectral_eval(f, dphi, phi0):
 #: double-precision ones (from a step of 1e-4, quadratic convergence needs 2-4; a level set
 #: without a smooth branch used to run all 60 iterations, 30 ms, at every failed march target).
 EXTENDED_STEPS = 10
+
+
+#: Residual (period, rotation, amplitude) at which the first-integral Newton is converged in the
+#: turning-point chart (then polished while each step halves it): the orbit quadratures' noise
+#: floor is 1e-12..1e-11.
+FIRST_INTEGRAL_FLOOR = 1e-9
+#: How :func:`galerkin_rod.newton.solve` iterates on the first integrals: chord steps (a
+#: difference Jacobian costs three orbits) with Broyden's update, polished at the noise floor.
+FIRST_INTEGRAL_POLICY = Policy(chord=True, monotone=False, max_halvings=12, polish_steps=4,
+                               accept_stalled=False)
 
 
 def _sparse_rows(C):

@@ -131,6 +131,12 @@ class Policy:
     """How :func:`solve` iterates (see the module doc).
 
     chord : reuse a Jacobian while each step at least halves the residual.
+    max_halvings : a rejected step with a fresh Jacobian is halved at most this many times.
+    monotone : a step with a fresh Jacobian must decrease the residual (else it is halved);
+        ``False``: it is taken whenever its residual can be evaluated (plain Newton: for
+        residuals with a noise floor, such as the orbit quadratures of the first integrals,
+        where a decrease near the floor is a matter of rounding); a chord step must still
+        halve the residual, and an evaluation error still halves the step.
     polish_steps : extra steps after reaching tol (kept while not increasing the residual).
     settled : a residual below ``settled * tol`` is not polished.
     accept_stalled : after ``MAX_HALVINGS`` rejected halvings take the longest evaluable
@@ -145,6 +151,8 @@ class Policy:
     """
 
     chord: bool = False
+    monotone: bool = True
+    max_halvings: int = MAX_HALVINGS
     polish_steps: int = 0
     settled: float = 0.0
     accept_stalled: bool = True
@@ -467,7 +475,8 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
             if exc is None:
                 rt = vals[k]
                 new = news[k] if news is not None else _maxabs(rt)
-                ok = math.isfinite(new) and (new < old or (pol and new <= old))
+                ok = math.isfinite(new) and (new < old or (pol and new <= old)
+                                             or (not policy.monotone and g.fresh and not pol))
             else:
                 ok = False
             if ok:
@@ -497,7 +506,7 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 elif g.fallback is None and (g.half == 1.0 or math.isfinite(new)):
                     g.fallback = (trial[k].copy(), rt, new)
                 g.half *= 0.5
-                if g.half < 0.5 ** MAX_HALVINGS:
+                if g.half < 0.5 ** policy.max_halvings:
                     if policy.accept_stalled and g.fallback is not None:
                         Z[t], R[t], res[t] = g.fallback
                         g.it += 1
@@ -505,8 +514,8 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                     elif g.error is not None and g.fallback is None:
                         fail(t, "domain", _domain_reason(g.error, g.it + 1), g.it + 1)
                     else:
-                        fail(t, "max_iter", f"no decrease of the residual after {MAX_HALVINGS} "
-                                            "step halvings")
+                        fail(t, "max_iter", f"no decrease of the residual after "
+                                            f"{policy.max_halvings} step halvings")
         todo = alive(todo, before)
     out = []
     for t, g in enumerate(tg):
