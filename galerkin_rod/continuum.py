@@ -182,7 +182,7 @@ def _march(rod, eta0, guess, m_stop, max_solves, hi=None, by="eta"):
     the parameter known to lie beyond the limit, or 2 % of it); a target where
     the orbit solver fails is halved towards the last point up to four times.
     """
-    orb = rod.solve(eta0, guess, MARCH_TOL)
+    orb = rod.solve(eta0, guess)
     pts = [(eta0, orb)]
     par = (lambda e, o: e) if by == "eta" else (lambda e, o: o.sigma)
     while orb.legendre_margin > m_stop and len(pts) < max_solves:
@@ -209,19 +209,11 @@ def _march(rod, eta0, guess, m_stop, max_solves, hi=None, by="eta"):
     return pts
 
 
-#: Newton step tolerance (scaled unknowns) of the march's first-integral solves: their orbits
-#: only feed the fits of the limit, whose bars are 1e-8..1e-7; the default 1e-11 sits at the
-#: noise floor of the orbit quadratures (residuals of 5e-12), where every further step cost a
-#: fresh difference Jacobian (3 orbits): 1e-10 saves 30 % of the canonical end, which moves by
-#: 1e-11.
-MARCH_TOL = 1e-10
-
-
 def _solve_at(rod, by, value, guess):
     """``(eta, orbit)``: the first-integral equilibrium at the prescribed ``eta`` or ``sigma``."""
     if by == "eta":
-        return value, rod.solve(value, guess, MARCH_TOL)
-    orb = rod.solve(None, guess, MARCH_TOL, sigma=value)
+        return value, rod.solve(value, guess)
+    orb = rod.solve(None, guess, sigma=value)
     return orb.eta, orb
 
 

@@ -595,7 +595,7 @@ class FirstIntegralRod:
         r = np.array([orb.period - 1.0, orb.rotation, orb.eta - eta])
         return r, orb
 
-    def solve(self, eta, guess, tol=1e-11, max_iter=30, *, sigma=None):
+    def solve(self, eta, guess, max_iter=15, *, sigma=None):
         """Equilibrium of amplitude ``eta`` (or of imbalance ``sigma``) by Newton's method.
 
         The second turning point follows from (C).  At a prescribed amplitude
@@ -608,9 +608,16 @@ class FirstIntegralRod:
         Newton runs in one of two charts: ``(mu_min, M - M0(sigma), sigma)``
         (:meth:`_unknown_scales`), or, where the orbit passes a uniform state,
         ``(log of the level gap, M, sigma)`` (:meth:`_saddle_chart`; levels in
-        extended precision).  The converged orbit records ``extra["log_gap"]``
-        in the latter, and in both ``extra["sigma_floor"]`` (the sigma part of
-        the step still to go, ``J^-1 r``) and ``extra["last_sigma_step"]``.
+        extended precision).  The iteration is the library's one Newton
+        (:func:`galerkin_rod.newton.newton`, :data:`FIRST_INTEGRAL_POLICY`): a
+        difference Jacobian (kept from this rod's last solve while it fits),
+        Broyden chord steps, plain Newton steps (the residual has a noise floor),
+        halving where a step has no orbit; converged at the noise floor
+        (:data:`FIRST_INTEGRAL_FLOOR`, :attr:`SADDLE_RESIDUAL` in the saddle
+        chart) and polished while the steps halve the residual.  The converged
+        orbit records ``extra["log_gap"]`` in the saddle chart, and in both
+        ``extra["sigma_floor"]`` (the sigma part of the step still to go,
+        ``J^-1 r``) and ``extra["last_sigma_step"]`` (of the last step taken).
 
         Parameters
         ----------
@@ -689,50 +696,56 @@ class FirstIntegralRod:
         # 1e4 the orbit spans 1e-5 of mu0: H varies over it in its sixth digit)
         self.extended = chart is not None or abs(self.mu0 - guess[0]) < THIN_ORBIT * self.mu0
         # the one Newton of the library (galerkin_rod.newton): a difference Jacobian (kept from
-        # the last solve of this rod while it fits), chord steps with Broyden's update while
-        # each halves the residual, a fresh Jacobian when one does not, halving of a step whose
-        # orbit does not exist (a domain error), and polishing at the residual's noise floor
-        # (the orbit quadratures' rounding: FIRST_INTEGRAL_FLOOR, SADDLE_RESIDUAL in the
-        # saddle chart), which is the tolerance
+        # the last solve of this rod while it fits), Broyden chord steps while each halves the
+        # residual, a fresh Jacobian when one does not, plain Newton steps with it (kept for the
+        # next step), halving of a step whose orbit does not exist (a domain error), and
+        # polishing at the residual's noise floor (the orbit quadratures' rounding:
+        # FIRST_INTEGRAL_FLOOR, SADDLE_RESIDUAL in the saddle chart), which is the tolerance
         floor = FIRST_INTEGRAL_FLOOR if chart is None else self.SADDLE_RESIDUAL
         orbits = {}
 
         def evaluate(y):
+            # (residual, orbit) at y, remembered for the few last points: the difference
+            # Jacobian starts from the residual Newton evaluated there, and the converged
+            # orbit is the last one evaluated at its point
             key = y.tobytes()
             if key not in orbits:
+                if len(orbits) > 8:
+                    orbits.clear()
                 try:
-                    orbits.clear() if len(orbits) > 8 else None
                     orbits[key] = residual(y)
                 except FirstIntegralError as exc:
-                    raise ValueError(str(exc)) from None
+                    raise ValueError(str(exc)) from None      # newton's domain error: halve
             return orbits[key]
 
         kept = [self._jacobian_last if (self._jacobian_last is not None
                                         and self._jacobian_last.shape == (k, k)) else None]
-        last_J = [None]
-
-        kept_used = [kept[0] is not None]
+        last_J, kept_used = [None], kept[0] is not None
 
         def jacobian(y):
             J = kept[0]
             kept[0] = None                   # the kept one serves the first step only
             if J is None:
-                try:
-                    J = self._fd_jacobian(lambda v: evaluate(v), y, evaluate(y)[0], scales)
+                r0 = evaluate(y)[0]
+                try:              # (its steps back off where a forward step has no orbit)
+                    J = self._fd_jacobian(residual, y, r0, scales)
                 except FirstIntegralError as exc:
                     raise ValueError(str(exc)) from None
             last_J[0] = J
             return J
 
-        z_out, status, reason, iters, res = newton(
-            lambda y: evaluate(y)[0], jacobian, z, floor, max_iter,
-            policy=FIRST_INTEGRAL_POLICY, solver=BROYDEN)
-        if z_out is None and last_J[0] is not None and kept_used[0]:
-            # the Jacobian kept from another solve (or quadrature) did not fit: once more from
-            # the start with a difference Jacobian of this one
-            z_out, status, reason, iters2, res = newton(
-                lambda y: evaluate(y)[0], jacobian, z, floor, max_iter,
-                policy=FIRST_INTEGRAL_POLICY, solver=BROYDEN)
+        steps = []
+
+        def run():
+            steps.clear()
+            return newton(lambda y: evaluate(y)[0], jacobian, z, floor, max_iter,
+                          policy=FIRST_INTEGRAL_POLICY, solver=BROYDEN, on_step=steps.append)
+
+        z_out, status, reason, iters, res = run()
+        if z_out is None and kept_used and iters <= 2:
+            # the Jacobian kept from another solve (or quadrature) did not fit (the first steps
+            # failed): once more from the start with a difference Jacobian of this one
+            z_out, status, reason, iters2, res = run()
             iters += iters2
         if z_out is None:
             self._jacobian_last = None
@@ -761,28 +774,14 @@ class FirstIntegralRod:
             nxt = np.linalg.solve(J, -r)
         except np.linalg.LinAlgError:
             nxt = np.full(k, np.nan)
+        last = steps[-1] if steps else nxt
         orb.extra["next_step"] = nxt
         orb.extra["sigma_floor"] = abs(float(nxt[2])) if k > 2 else 0.0
-        orb.extra["last_sigma_step"] = abs(float(nxt[2])) if k > 2 else 0.0
+        orb.extra["last_sigma_step"] = abs(float(last[2])) if k > 2 else 0.0
         orb.extra["iterations"] = iters
         orb.extra["residual"] = r
-        orb.extra["last_step"] = float(np.max(np.abs(nxt) / scales(z)))
+        orb.extra["last_step"] = float(np.max(np.abs(last) / scales(z)))
         return orb
-
-    @staticmethod
-    def _halved(residual, z, dz, halve, times=12):
-        """``(dz, r, orbit)`` at ``z + dz``, the step halved (if ``halve``, up to ``times``
-        times) while ``z + dz`` has no orbit.  Near a uniform state (a saddle of the level
-        function) the period grows like the log of the level's distance to the saddle's, and
-        a full Newton step can cross it: the level set then no longer closes."""
-        for k in range(times + 1 if halve else 1):
-            try:
-                return (dz,) + tuple(residual(z + dz))
-            except FirstIntegralError:
-                if k == (times if halve else 0):
-                    raise
-                dz = 0.5 * dz
-        raise AssertionError("unreachable")
 
     #: A level within this fraction of the orbit's depth from a uniform state's level is
     #: solved for in the saddle chart (:meth:`_saddle_chart`).
@@ -791,7 +790,6 @@ class FirstIntegralRod:
     #: dwells at the uniform state and its quadratures carry the rounding of the level
     #: differences (extended precision, ~1e-19 of the level) amplified by the dwell time.
     SADDLE_RESIDUAL = 1e-6
-    SADDLE_STEP = 1e-5
 
     def _saddle_chart(self, guess):
         """The saddle chart for ``guess = (mu_min, M, sigma[, log_gap])``, or None.

@@ -135,8 +135,9 @@ class Policy:
     monotone : a step with a fresh Jacobian must decrease the residual (else it is halved);
         ``False``: it is taken whenever its residual can be evaluated (plain Newton: for
         residuals with a noise floor, such as the orbit quadratures of the first integrals,
-        where a decrease near the floor is a matter of rounding); a chord step must still
-        halve the residual, and an evaluation error still halves the step.
+        where a decrease near the floor is a matter of rounding), and with ``chord`` its
+        Jacobian is kept for the next step whether or not the residual halved; a chord step
+        must still halve the residual, and an evaluation error still halves the step.
     polish_steps : extra steps after reaching tol (kept while not increasing the residual).
     settled : a residual below ``settled * tol`` is not polished.
     accept_stalled : after ``MAX_HALVINGS`` rejected halvings take the longest evaluable
@@ -345,7 +346,7 @@ class _Target:
             self.jac = None
 
 
-def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE):
+def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE, on_step=None):
     """Newton on ``T`` independent targets ``F_t(z) = 0`` (rows of ``Z0``), see the module doc.
 
     Parameters
@@ -362,6 +363,8 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
         Maximum (non-polishing) steps per target.
     policy : Policy
     solver : strategy (:data:`DENSE`, :data:`LU`, :class:`Banded`)
+    on_step : callable(t, dz), optional
+        Called with each accepted step of target ``t``.
 
     Returns
     -------
@@ -481,9 +484,12 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 ok = False
             if ok:
                 halved = new < 0.5 * old
-                keep = halved and (policy.chord or (policy.polish_chord and new <= tol))
+                keep = ((halved or (not policy.monotone and g.fresh))
+                        and (policy.chord or (policy.polish_chord and new <= tol)))
                 if keep and solver.updates:
                     g.jac = solver.update(g.jac, trial[k] - Z[t], rt - R[t])
+                if on_step is not None:
+                    on_step(t, trial[k] - Z[t])
                 Z[t], R[t], res[t] = trial[k], rt, new
                 if pol:
                     g.polish = g.polish + 1 if halved else policy.polish_steps
@@ -527,16 +533,19 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
     return out
 
 
-def newton(residual, jacobian, z0, tol, max_iter, polish=False, *, policy=None, solver=DENSE):
+def newton(residual, jacobian, z0, tol, max_iter, polish=False, *, policy=None, solver=DENSE,
+           on_step=None):
     """:func:`solve` for one target with callbacks ``residual(z)`` and ``jacobian(z)``.
 
-    ``polish`` selects :data:`POLISHED` over :data:`SCALAR` (unless ``policy`` is given).
+    ``polish`` selects :data:`POLISHED` over :data:`SCALAR` (unless ``policy`` is given);
+    ``on_step(dz)`` is called with each accepted step.
     Returns ``(z or None, status, reason, iterations, residual)``.
     """
     policy = policy if policy is not None else POLISHED if polish else SCALAR
     return solve(lambda idx, Z: np.asarray(residual(Z[0]), float)[None],
                  lambda idx, Z: (jacobian(Z[0]),), z0, tol=tol, max_iter=max_iter,
-                 policy=policy, solver=solver)[0]
+                 policy=policy, solver=solver,
+                 on_step=None if on_step is None else lambda t, dz: on_step(dz))[0]
 
 
 def residual_scale(d):
