@@ -595,7 +595,7 @@ class FirstIntegralRod:
         r = np.array([orb.period - 1.0, orb.rotation, orb.eta - eta])
         return r, orb
 
-    def solve(self, eta, guess, max_iter=15, *, sigma=None):
+    def solve(self, eta, guess, max_iter=30, *, sigma=None):
         """Equilibrium of amplitude ``eta`` (or of imbalance ``sigma``) by Newton's method.
 
         The second turning point follows from (C).  At a prescribed amplitude
@@ -1169,8 +1169,8 @@ EXTENDED_STEPS = 10
 FIRST_INTEGRAL_FLOOR = 1e-9
 #: How :func:`galerkin_rod.newton.solve` iterates on the first integrals: chord steps (a
 #: difference Jacobian costs three orbits) with Broyden's update, polished at the noise floor.
-FIRST_INTEGRAL_POLICY = Policy(chord=True, monotone=False, max_halvings=12, polish_steps=4,
-                               accept_stalled=False)
+FIRST_INTEGRAL_POLICY = Policy(chord=True, monotone=False, max_halvings=12,
+                               polish_steps=4, accept_stalled=False)
 
 
 def _sparse_rows(C):

@@ -132,6 +132,9 @@ class Policy:
 
     chord : reuse a Jacobian while each step at least halves the residual.
     max_halvings : a rejected step with a fresh Jacobian is halved at most this many times.
+    stall_iter : a target whose residual has not halved its best value in this many
+        iterations (above tol) fails (``"max_iter"``): plain Newton steps
+        (``monotone=False``) far from a root wander instead of failing.
     monotone : a step with a fresh Jacobian must decrease the residual (else it is halved);
         ``False``: it is taken whenever its residual can be evaluated (plain Newton: for
         residuals with a noise floor, such as the orbit quadratures of the first integrals,
@@ -154,6 +157,7 @@ class Policy:
     chord: bool = False
     monotone: bool = True
     max_halvings: int = MAX_HALVINGS
+    stall_iter: int = 10 ** 9
     polish_steps: int = 0
     settled: float = 0.0
     accept_stalled: bool = True
@@ -334,11 +338,12 @@ class _Target:
     """The iteration state of one target."""
 
     __slots__ = ("it", "jac", "fresh", "step", "half", "polish", "fallback", "error", "status",
-                 "reason")
+                 "reason", "best", "since_best")
 
     def __init__(self):
         self.it, self.jac, self.fresh, self.step, self.half = 0, None, False, None, 1.0
         self.polish, self.fallback, self.error, self.status, self.reason = -1, None, None, None, ""
+        self.best, self.since_best = math.inf, 0
 
     def new_state(self, chord_kept):
         self.step, self.half, self.fallback, self.error, self.fresh = None, 1.0, None, None, False
@@ -409,8 +414,16 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE,
                 if not math.isfinite(r):
                     fail(t, "nan", f"non-finite residual after {g.it} iterations")
                     continue
+                if r < 0.5 * g.best:
+                    g.best, g.since_best = r, 0
+                else:
+                    g.since_best += 1
                 if r <= tol:
                     g.polish = 0
+                elif g.since_best > policy.stall_iter:
+                    fail(t, "max_iter", f"the residual {r:.2e} has not halved its best "
+                                        f"{g.best:.2e} in {policy.stall_iter} iterations")
+                    continue
                 elif g.it >= max_iter:
                     fail(t, "max_iter", f"no convergence in {g.it} iterations (residual {r:.2e} "
                                         f"> tol {tol:.1e})")
