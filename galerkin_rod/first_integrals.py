@@ -726,11 +726,7 @@ class FirstIntegralRod:
             J = kept[0]
             kept[0] = None                   # the kept one serves the first step only
             if J is None:
-                r0 = evaluate(y)[0]
-                try:              # (its steps back off where a forward step has no orbit)
-                    J = self._fd_jacobian(residual, y, r0, scales)
-                except FirstIntegralError as exc:
-                    raise ValueError(str(exc)) from None
+                J = self._fd_jacobian(evaluate, y, evaluate(y)[0], scales)
             last_J[0] = J
             return J
 
@@ -742,7 +738,7 @@ class FirstIntegralRod:
                           policy=FIRST_INTEGRAL_POLICY, solver=BROYDEN, on_step=steps.append)
 
         z_out, status, reason, iters, res = run()
-        if z_out is None and kept_used and iters <= 2:
+        if z_out is None and kept_used:
             # the Jacobian kept from another solve (or quadrature) did not fit (the first steps
             # failed): once more from the start with a difference Jacobian of this one
             z_out, status, reason, iters2, res = run()
@@ -1169,7 +1165,7 @@ EXTENDED_STEPS = 10
 FIRST_INTEGRAL_FLOOR = 1e-9
 #: How :func:`galerkin_rod.newton.solve` iterates on the first integrals: chord steps (a
 #: difference Jacobian costs three orbits) with Broyden's update, polished at the noise floor.
-FIRST_INTEGRAL_POLICY = Policy(chord=True, monotone=False, max_halvings=12,
+FIRST_INTEGRAL_POLICY = Policy(chord=True, monotone=False, max_halvings=12, stall_iter=8,
                                polish_steps=4, accept_stalled=False)
 
 
