@@ -131,6 +131,16 @@ class Policy:
     """How :func:`solve` iterates (see the module doc).
 
     chord : reuse a Jacobian while each step at least halves the residual.
+    max_halvings : a rejected step with a fresh Jacobian is halved at most this many times.
+    stall_iter : a target whose residual has not halved its best value in this many
+        iterations (above tol) fails (``"max_iter"``): plain Newton steps
+        (``monotone=False``) far from a root wander instead of failing.
+    monotone : a step with a fresh Jacobian must decrease the residual (else it is halved);
+        ``False``: it is taken whenever its residual can be evaluated (plain Newton: for
+        residuals with a noise floor, such as the orbit quadratures of the first integrals,
+        where a decrease near the floor is a matter of rounding), and with ``chord`` its
+        Jacobian is kept for the next step whether or not the residual halved; a chord step
+        must still halve the residual, and an evaluation error still halves the step.
     polish_steps : extra steps after reaching tol (kept while not increasing the residual).
     settled : a residual below ``settled * tol`` is not polished.
     accept_stalled : after ``MAX_HALVINGS`` rejected halvings take the longest evaluable
@@ -145,6 +155,9 @@ class Policy:
     """
 
     chord: bool = False
+    monotone: bool = True
+    max_halvings: int = MAX_HALVINGS
+    stall_iter: int = 10 ** 9
     polish_steps: int = 0
     settled: float = 0.0
     accept_stalled: bool = True
@@ -325,11 +338,12 @@ class _Target:
     """The iteration state of one target."""
 
     __slots__ = ("it", "jac", "fresh", "step", "half", "polish", "fallback", "error", "status",
-                 "reason")
+                 "reason", "best", "since_best")
 
     def __init__(self):
         self.it, self.jac, self.fresh, self.step, self.half = 0, None, False, None, 1.0
         self.polish, self.fallback, self.error, self.status, self.reason = -1, None, None, None, ""
+        self.best, self.since_best = math.inf, 0
 
     def new_state(self, chord_kept):
         self.step, self.half, self.fallback, self.error, self.fresh = None, 1.0, None, None, False
@@ -337,7 +351,7 @@ class _Target:
             self.jac = None
 
 
-def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE):
+def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE, on_step=None):
     """Newton on ``T`` independent targets ``F_t(z) = 0`` (rows of ``Z0``), see the module doc.
 
     Parameters
@@ -354,6 +368,8 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
         Maximum (non-polishing) steps per target.
     policy : Policy
     solver : strategy (:data:`DENSE`, :data:`LU`, :class:`Banded`)
+    on_step : callable(t, dz), optional
+        Called with each accepted step of target ``t``.
 
     Returns
     -------
@@ -398,8 +414,16 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 if not math.isfinite(r):
                     fail(t, "nan", f"non-finite residual after {g.it} iterations")
                     continue
+                if r < 0.5 * g.best:
+                    g.best, g.since_best = r, 0
+                else:
+                    g.since_best += 1
                 if r <= tol:
                     g.polish = 0
+                elif g.since_best > policy.stall_iter:
+                    fail(t, "max_iter", f"the residual {r:.2e} has not halved its best "
+                                        f"{g.best:.2e} in {policy.stall_iter} iterations")
+                    continue
                 elif g.it >= max_iter:
                     fail(t, "max_iter", f"no convergence in {g.it} iterations (residual {r:.2e} "
                                         f"> tol {tol:.1e})")
@@ -467,14 +491,18 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
             if exc is None:
                 rt = vals[k]
                 new = news[k] if news is not None else _maxabs(rt)
-                ok = math.isfinite(new) and (new < old or (pol and new <= old))
+                ok = math.isfinite(new) and (new < old or (pol and new <= old)
+                                             or (not policy.monotone and g.fresh and not pol))
             else:
                 ok = False
             if ok:
                 halved = new < 0.5 * old
-                keep = halved and (policy.chord or (policy.polish_chord and new <= tol))
+                keep = ((halved or (not policy.monotone and g.fresh))
+                        and (policy.chord or (policy.polish_chord and new <= tol)))
                 if keep and solver.updates:
                     g.jac = solver.update(g.jac, trial[k] - Z[t], rt - R[t])
+                if on_step is not None:
+                    on_step(t, trial[k] - Z[t])
                 Z[t], R[t], res[t] = trial[k], rt, new
                 if pol:
                     g.polish = g.polish + 1 if halved else policy.polish_steps
@@ -497,7 +525,7 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                 elif g.fallback is None and (g.half == 1.0 or math.isfinite(new)):
                     g.fallback = (trial[k].copy(), rt, new)
                 g.half *= 0.5
-                if g.half < 0.5 ** MAX_HALVINGS:
+                if g.half < 0.5 ** policy.max_halvings:
                     if policy.accept_stalled and g.fallback is not None:
                         Z[t], R[t], res[t] = g.fallback
                         g.it += 1
@@ -505,8 +533,8 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
                     elif g.error is not None and g.fallback is None:
                         fail(t, "domain", _domain_reason(g.error, g.it + 1), g.it + 1)
                     else:
-                        fail(t, "max_iter", f"no decrease of the residual after {MAX_HALVINGS} "
-                                            "step halvings")
+                        fail(t, "max_iter", f"no decrease of the residual after "
+                                            f"{policy.max_halvings} step halvings")
         todo = alive(todo, before)
     out = []
     for t, g in enumerate(tg):
@@ -518,16 +546,19 @@ def solve(residual, jacobian, Z0, *, tol, max_iter, policy=SCALAR, solver=DENSE)
     return out
 
 
-def newton(residual, jacobian, z0, tol, max_iter, polish=False, *, policy=None, solver=DENSE):
+def newton(residual, jacobian, z0, tol, max_iter, polish=False, *, policy=None, solver=DENSE,
+           on_step=None):
     """:func:`solve` for one target with callbacks ``residual(z)`` and ``jacobian(z)``.
 
-    ``polish`` selects :data:`POLISHED` over :data:`SCALAR` (unless ``policy`` is given).
+    ``polish`` selects :data:`POLISHED` over :data:`SCALAR` (unless ``policy`` is given);
+    ``on_step(dz)`` is called with each accepted step.
     Returns ``(z or None, status, reason, iterations, residual)``.
     """
     policy = policy if policy is not None else POLISHED if polish else SCALAR
     return solve(lambda idx, Z: np.asarray(residual(Z[0]), float)[None],
                  lambda idx, Z: (jacobian(Z[0]),), z0, tol=tol, max_iter=max_iter,
-                 policy=policy, solver=solver)[0]
+                 policy=policy, solver=solver,
+                 on_step=None if on_step is None else lambda t, dz: on_step(dz))[0]
 
 
 def residual_scale(d):
