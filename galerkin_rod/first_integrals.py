@@ -726,7 +726,11 @@ class FirstIntegralRod:
             J = kept[0]
             kept[0] = None                   # the kept one serves the first step only
             if J is None:
-                J = self._fd_jacobian(evaluate, y, evaluate(y)[0], scales)
+                r0 = evaluate(y)[0]
+                try:              # (its steps back off where a forward step has no orbit)
+                    J = self._fd_jacobian(residual, y, r0, scales)
+                except FirstIntegralError as exc:
+                    raise ValueError(str(exc)) from None      # newton's domain error
             last_J[0] = J
             return J
 

@@ -484,12 +484,12 @@ FIRST_INTEGRAL_NEWTON_TOL = 1e-11
 def newton_floor(orbit):
     """The residual-level error of sigma of a first-integral orbit: ``2 max(step, tol) max(|sigma|, 1e-3)``.
 
-    :meth:`FirstIntegralRod.solve` stops when its last Newton step, relative
-    to the scales of the unknowns (``max(|sigma|, 1e-3)`` for sigma), is below
-    :data:`FIRST_INTEGRAL_NEWTON_TOL` or stagnates below 1e-8 at the noise
-    floor of its quadratures; the root of its equations is then within about
-    one such step, and its quadrature noise moves that root by as much
-    (recorded as ``orbit.extra["last_step"]``; the tolerance where absent).  Where the
+    :meth:`FirstIntegralRod.solve` stops at the noise floor of its
+    quadratures (its residual converged there and polished while the steps
+    halve it); the root of its equations is then within about one last step,
+    relative to the scales of the unknowns (``max(|sigma|, 1e-3)`` for sigma),
+    and its quadrature noise moves that root by as much (recorded as
+    ``orbit.extra["last_step"]``; :data:`FIRST_INTEGRAL_NEWTON_TOL` at least).  Where the
     orbit records them, the sigma parts of the last step and of the step still to go
     (``last_sigma_step``, ``sigma_floor``) are used instead of the largest component.
     The difference of two node counts does not see this floor: both solves
