@@ -39,8 +39,8 @@ Algorithm (Keller's pseudo-arclength method, as in AUTO-07p)
    reported) or else the pitchfork predictor ``a = eta1 c``,
    ``sigma = sigma_c + beta2 eta1^2 / 2``.
 3. *Steps*: tangent ``t = (t_a, t_sigma)`` from the bordered system
-   ``[[H, g_sigma], [t_prev^T M]] t = [0, 1]`` (one LU factorisation, which
-   also gives the sign of ``det [[H, g_sigma], [t^T]]``), predictor: the
+   ``[[H, g_sigma], [t_prev^T M]] t = [0, 1]`` (whose LU factorisation also
+   gives the sign of ``det [[H, g_sigma], [t^T]]``), predictor: the
    branch series where it meets the arclength hyperplane while the trace is
    within the series' reach (:meth:`_Tracer.predict`), else ``z + ds t`` (or
    the secant); corrector Newton on ``gradient = 0`` plus the arclength
@@ -72,7 +72,7 @@ Events (test function whose sign change between two accepted points marks it)
     ``stability`` event accompanies it); stored in ``event_values["fold"]``
     and located on ``d sigma / ds`` (equivalently ``d sigma / d eta = 0``).
 ``stability``
-    ``n_negative`` (the inertia of the Hessian's ``L D L^T`` factorisation)
+    ``n_negative`` (the Hessian's negative eigenvalues, :func:`_n_negative`)
     changes; located as the zero of the Hessian eigenvalue ``lambda_k``
     (ascending order, ``k = min`` of the two Morse indices).
 ``bifurcation``
@@ -309,10 +309,10 @@ def _checked_int(name, value):
 
 
 # ============================================================================ Newton
-#: :func:`newton_equilibria` keeps the bordered Jacobians and solves each step's systems as one
-#: stack (``numpy.linalg.solve``, one LAPACK loop): on the canonical 4- and 40-amplitude jobs
-#: (N = 24 and the 2N error check, n = 97 and 193) within 5 % of LU factors reused by chord
-#: steps, and it does not import scipy.linalg (165 ms of a fresh process; 2026-12-16).
+# :func:`newton_equilibria` keeps the bordered Jacobians and solves each step's systems as one
+# stack (``numpy.linalg.solve``, one LAPACK loop): on the canonical 4- and 40-amplitude jobs
+# (N = 24 and the 2N error check, n = 97 and 193) within 5 % of LU factors reused by chord
+# steps, and it does not import scipy.linalg (165 ms of a fresh process; 2026-12-16).
 
 
 @single_threaded_blas
@@ -568,10 +568,11 @@ class _Tracer:
         ``[[H, g_sigma], [row]] t = (0, 1)`` (None if singular) and the sign of
         ``det [[H, g_sigma], [tau^T]]`` (NaN without a tangent).
 
-        One LU factorisation of ``K = [[H, g_sigma], [row]]`` gives both: by Cramer's
-        rule ``K^{-1} e_last`` is the cofactor vector ``w`` of the last row over
-        ``det K``, so ``det [[H, g_sigma], [v^T]] = v . w = det K (v . t)`` and, with
-        ``tau`` along ``t``, the sign is that of ``det K``.
+        The LU factorisation of ``K = [[H, g_sigma], [row]]`` gives both (scipy's, once;
+        up to :data:`galerkin_rod.newton.SMALL_SYSTEM` rows numpy's ``slogdet`` and
+        ``solve``): by Cramer's rule ``K^{-1} e_last`` is the cofactor vector ``w`` of
+        the last row over ``det K``, so ``det [[H, g_sigma], [v^T]] = v . w = det K (v . t)``
+        and, with ``tau`` along ``t``, the sign is that of ``det K``.
         """
         H = self.hess(a, sigma)
         K = bordered_matrix(H, self.gsig(a), row)

@@ -743,8 +743,8 @@ class FirstIntegralRod:
 
         z_out, status, reason, iters, res = run()
         if z_out is None and kept_used:
-            # the Jacobian kept from another solve (or quadrature) did not fit (the first steps
-            # failed): once more from the start with a difference Jacobian of this one
+            # the Jacobian kept from another solve (or quadrature) may be what failed: once more
+            # from the start with a difference Jacobian of this one
             z_out, status, reason, iters2, res = run()
             iters += iters2
         if z_out is None:
@@ -771,7 +771,7 @@ class FirstIntegralRod:
         # the Newton floor: the step still to go, J^-1 r (in the solver's unknowns); with eta
         # prescribed its last entry bounds the error of sigma
         try:
-            nxt = np.linalg.solve(J, -r)
+            nxt = np.linalg.solve(J, -r) if J is not None else np.full(k, np.nan)
         except np.linalg.LinAlgError:
             nxt = np.full(k, np.nan)
         last = steps[-1] if steps else nxt
